@@ -171,6 +171,19 @@ DENSE_P = np.array(
 # Step-size controller [3]: safety factor, bounds on the change per step.
 SAFETY, FACTOR_MIN, FACTOR_MAX = 0.9, 0.2, 10.0
 ERROR_EXPONENT = -1.0 / 5.0
+# SAFETY err^(-1/5) without a libm call (which keeps a loop over lanes from vectorising):
+# err clamped to [2^-18, 2^11] (beyond, the factor is clipped to FACTOR_MAX or FACTOR_MIN
+# anyway), scaled by powers of two into [1, 2), then x^(-1/5) there from its Chebyshev
+# interpolant of degree 12 in s = 2 x - 3 (relative error 8e-12), as monomial
+# coefficients.
+FACTOR_ERR_MIN, FACTOR_ERR_MAX = 2.0**-18, 2.0**11
+FIFTH_ROOT_POLY = (
+    0.9221079114817283, -0.061473860694000494, 0.012294772130530844, -0.003005390741963702,
+    0.0008014376282980536, -0.00022438655410371842, 6.482236599244627e-05,
+    -1.9192800427732428e-05, 5.758645905078881e-06, -1.657676431426389e-06,
+    5.076358384553815e-07, -2.298789054620049e-07, 7.175784293809371e-08,
+)
+(FR0, FR1, FR2, FR3, FR4, FR5, FR6, FR7, FR8, FR9, FR10, FR11, FR12) = FIFTH_ROOT_POLY
 # Peak search inside a step: golden-section iterations (0.618^60 of a step: below
 # round-off in t*), and event location: bracketing iterations on the dense output.
 GOLDEN = 0.6180339887498949
@@ -192,10 +205,10 @@ PI_SQUARED_MINUS_4 = math.pi * math.pi - 4.0
 
 # Minimax polynomials of sin and cos on [-pi/4, pi/4] (fdlibm's __kernel_sin and
 # __kernel_cos, Sun Microsystems 1993: relative error below 2^-58 before rounding), for
-# the trajectory angle, which stays inside that range in almost every case: a libm call
-# spills every live floating-point register, and two of them cost about a third of a
-# right-hand side. Outside the range, math.sin and math.cos.
+# the trajectory angle: a libm call spills every live floating-point register (two cost
+# about a third of a right-hand side) and keeps a loop over lanes from vectorising.
 SIN_COS_POLY_LIMIT = 0.25 * math.pi
+SIN_COS_FOLD_LIMIT = 0.75 * math.pi
 S1, S2, S3, S4, S5, S6 = (
     -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
     2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10,
@@ -211,33 +224,40 @@ C1, C2, C3, C4, C5, C6 = (
 # ---------------------------------------------------------------------------------------
 @njit(inline="always", **JIT_OPTIONS)
 def _sin_cos(x):
-    """(sin x, cos x): the polynomials S*, C* for |x| <= pi/4 (within an ulp or so of
-    libm's), libm's functions outside (NaN and infinities included)."""
-    if abs(x) <= SIN_COS_POLY_LIMIT:
-        z = x * x
-        sin_x = x + z * x * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))))
-        cos_x = 1.0 - (0.5 * z - z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))))
-        return sin_x, cos_x
-    return math.sin(x), math.cos(x)
+    """(sin x, cos x) from the polynomials S*, C* on [-pi/4, pi/4] (within an ulp or so of
+    libm's there), and on pi/4 < |x| <= 3 pi/4 from the same polynomials at pi/2 - |x|
+    (sin x = +-cos(pi/2 - |x|), cos x = sin(pi/2 - |x|); the subtraction is exact, the
+    argument off by the rounding of pi/2, 6e-17). NaN beyond 3 pi/4: a trajectory angle
+    stays inside +-pi/2 (Eq. 10: dgamma/dt* vanishes with cos gamma), so only a stage of
+    a step that blew up gets there, and the error control rejects it.
+
+    Branch-free (selects, no calls), so that a loop over lanes compiles to vector
+    instructions."""
+    ax = abs(x)
+    folded = ax > SIN_COS_POLY_LIMIT
+    xr = (HALF_PI - ax) if folded else x
+    z = xr * xr
+    s = xr + z * xr * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))))
+    c = 1.0 - (0.5 * z - z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))))
+    sin_x = math.copysign(c, x) if folded else s
+    cos_x = s if folded else c
+    if ax > SIN_COS_FOLD_LIMIT:
+        sin_x = np.nan
+        cos_x = np.nan
+    return sin_x, cos_x
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def opening_terms(uf, r, w, gam, p, mu_t, inv_fr2):
-    """The 2x2 solve of :func:`rhs` at the state (dx_f/dt*, r_c, dr_c/dt*, gamma):
-    ((3/8) f_x, d2r_c/dt*2, mu, sin(gamma)/Fr^2, cos(gamma), ok), ok False (and the numbers
-    meaningless) where the cone-sphere does not exist.
+def opening_terms(uf, r, w, gam, kc, cd, cr, bx, br, x0, mu_t, inv_fr2):
+    """The 2x2 solve of :func:`rhs` at the state (dx_f/dt*, r_c, dr_c/dt*, gamma) of a
+    case with coefficients k_c, C_D, C_R, B_x, B_r, x0 (the P_* entries of its
+    parameters): ((3/8) f_x, d2r_c/dt*2, mu, sin(gamma)/Fr^2, cos(gamma), ok), ok False
+    (and the numbers meaningless) where the cone-sphere does not exist.
 
-    Inlined (inline="always") into :func:`rhs` and :func:`_band_forces`, which give the
-    same bits; straight-line code (no early exit) so that a loop over band grid points
-    compiles to vector instructions.
+    Inlined (inline="always") into :func:`rhs`, the lane stages and :func:`_band_forces`,
+    which give the same bits; straight-line code (no early exit, no call) so that a loop
+    over lanes or band grid points compiles to vector instructions.
     """
-    kc = p[P_K_C]
-    cd = p[P_C_D]
-    cr = p[P_C_R]
-    bx = p[P_B_X]
-    br = p[P_B_R]
-    x0 = p[P_X0]
-
     a = x0 - HALF_PI * r  # ray from the confluence point to the maximum diameter
     f2_sq = a * a - r * r
     ok = (r > 0.0) & (f2_sq > 0.0)
@@ -290,8 +310,9 @@ def rhs(y, p, mu_t, inv_fr2, dydt):
     Returns (f_x, ok); ok is False where the cone-sphere geometry does not exist
     (a = x0 - pi r/2 <= r_c, or r_c <= 0).
     """
-    force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(y[Y_UF], y[Y_R], y[Y_W], y[Y_GAMMA], p,
-                                                       mu_t, inv_fr2)
+    force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(
+        y[Y_UF], y[Y_R], y[Y_W], y[Y_GAMMA], p[P_K_C], p[P_C_D], p[P_C_R], p[P_B_X], p[P_B_R],
+        p[P_X0], mu_t, inv_fr2)
     if not ok:
         return np.nan, False
     uf = y[Y_UF]
@@ -308,15 +329,14 @@ def rhs(y, p, mu_t, inv_fr2, dydt):
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def held_terms(uf, gam, p, mu_t, inv_fr2):
+def held_terms(uf, gam, kc, cd, bx, mu_t, inv_fr2):
     """((3/8) f_x, mu, sin(gamma)/Fr^2, cos(gamma)) of :func:`rhs_held` at (dx_f/dt*, gamma)
-    (inlined there and in :func:`_band_forces`)."""
-    kc = p[P_K_C]
-    bx = p[P_B_X]
+    (inlined there, in the lane stages and in :func:`_band_forces`). mu, sin(gamma)/Fr^2
+    and cos(gamma) have the bits of :func:`opening_terms` at r_c = 1."""
     mu = mu_t / (1.0 - kc * mu_t)
     sin_gam, cos_gam = _sin_cos(gam)
     g_along = sin_gam * inv_fr2
-    force = (0.375 * p[P_C_D] * uf * uf + bx * g_along) / (1.0 + mu * (kc + bx))  # (3/8) f_x
+    force = (0.375 * cd * uf * uf + bx * g_along) / (1.0 + mu * (kc + bx))  # (3/8) f_x
     return force, mu, g_along, cos_gam
 
 
@@ -356,7 +376,7 @@ def rhs_held(y, p, mu_t, inv_fr2, dydt):
     bx = p[P_B_X]
     uf = y[Y_UF]
     gam = y[Y_GAMMA]
-    force, mu, g_along, cos_gam = held_terms(uf, gam, p, mu_t, inv_fr2)
+    force, mu, g_along, cos_gam = held_terms(uf, gam, p[P_K_C], p[P_C_D], bx, mu_t, inv_fr2)
     dydt[Y_XF] = uf
     dydt[Y_UF] = g_along - mu * force
     dydt[Y_R] = 0.0
@@ -380,6 +400,44 @@ def model_rhs(y, p, mu_t, inv_fr2, dydt):
     if y.shape[0] > Y_PHASE and y[Y_PHASE] == PHASE_HELD:
         return rhs_held(y, p, mu_t, inv_fr2, dydt)
     return rhs(y, p, mu_t, inv_fr2, dydt)
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _scale_down(x, y, shift):
+    """(x / 2^shift, y 2^(-shift/5)) if x >= 2^shift, else (x, y); shift a constant."""
+    if x >= 2.0**shift:
+        return x * 2.0**-shift, y * 2.0 ** (-0.2 * shift)
+    return x, y
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _scale_up(x, y, shift):
+    """(x 2^shift, y 2^(shift/5)) if x 2^shift < 2, else (x, y); shift a constant."""
+    if x < 2.0 ** (1.0 - shift):
+        return x * 2.0**shift, y * 2.0 ** (0.2 * shift)
+    return x, y
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _step_factor(err):
+    """SAFETY err^(-1/5) to 1e-11 for 2^-18 <= err <= 2^11 (and that of the nearer bound
+    outside), without a call: the step-size factor of the controller [3] before its
+    clips. The binary exponent of err is taken off in steps of 8, 4, 2, 1 (above 1) and
+    16, 8, 4, 2, 1 (below), leaving x in [1, 2)."""
+    x = min(max(err, FACTOR_ERR_MIN), FACTOR_ERR_MAX)
+    x, y = _scale_down(x, SAFETY, 8.0)
+    x, y = _scale_down(x, y, 4.0)
+    x, y = _scale_down(x, y, 2.0)
+    x, y = _scale_down(x, y, 1.0)
+    x, y = _scale_up(x, y, 16.0)
+    x, y = _scale_up(x, y, 8.0)
+    x, y = _scale_up(x, y, 4.0)
+    x, y = _scale_up(x, y, 2.0)
+    x, y = _scale_up(x, y, 1.0)
+    s = 2.0 * x - 3.0
+    poly = FR0 + s * (FR1 + s * (FR2 + s * (FR3 + s * (FR4 + s * (FR5 + s * (FR6 + s * (
+        FR7 + s * (FR8 + s * (FR9 + s * (FR10 + s * (FR11 + s * FR12)))))))))))
+    return y * poly
 
 
 @njit(**JIT_OPTIONS)
@@ -423,31 +481,6 @@ def _validate(p):
     if p[P_X0] - (HALF_PI + 1.0) <= 0.0:
         return ST_GEOMETRY_IMPOSSIBLE
     return ST_RUNNING
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _error_norm(y, y_new, k, h, rtol, atol):
-    """RMS of the local error estimate scaled by atol + rtol max(|y|, |y_new|)."""
-    total = 0.0
-    for i in range(N_STATE):
-        err = h * (
-            E1 * k[0, i] + E3 * k[2, i] + E4 * k[3, i] + E5 * k[4, i] + E6 * k[5, i] + E7 * k[6, i]
-        )
-        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-        total += (err / scale) ** 2
-    return math.sqrt(total / N_STATE)
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _dense_coefficients(k, h, q):
-    """q[j, i] = h sum_s k[s, i] P[s, j]: y(th) = y + sum_j q[j] th^(j+1); written out
-    without the zeros of P (its second row, and its first column below the first)."""
-    for i in range(N_STATE):
-        k0, k2, k3, k4, k5, k6 = k[0, i], k[2, i], k[3, i], k[4, i], k[5, i], k[6, i]
-        q[0, i] = h * k0
-        q[1, i] = h * (P12 * k0 + P32 * k2 + P42 * k3 + P52 * k4 + P62 * k5 + P72 * k6)
-        q[2, i] = h * (P13 * k0 + P33 * k2 + P43 * k3 + P53 * k4 + P63 * k5 + P73 * k6)
-        q[3, i] = h * (P14 * k0 + P34 * k2 + P44 * k3 + P54 * k4 + P64 * k5 + P74 * k6)
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -576,65 +609,6 @@ def _initial_step(y, f0, p, mu_t, inv_fr2, rtol, atol, y_tmp, f_tmp):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _dormand_prince_stages(y, h, k, p, mu_t, inv_fr2, y_stage, y_new):
-    """Stages 2-7 of a step of size h from y, whose first stage k[0] is known: fills
-    k[1:7] and the fifth-order solution y_new (stage 7's point, FSAL).
-
-    Returns (f_x at y_new, ok); ok is False if a stage left the cone-sphere geometry.
-    """
-    ok_all = True
-    for i in range(N_STATE):
-        y_stage[i] = y[i] + h * A21 * k[0, i]
-    _, ok = rhs(y_stage, p, mu_t, inv_fr2, k[1])
-    ok_all &= ok
-    for i in range(N_STATE):
-        y_stage[i] = y[i] + h * (A31 * k[0, i] + A32 * k[1, i])
-    _, ok = rhs(y_stage, p, mu_t, inv_fr2, k[2])
-    ok_all &= ok
-    for i in range(N_STATE):
-        y_stage[i] = y[i] + h * (A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i])
-    _, ok = rhs(y_stage, p, mu_t, inv_fr2, k[3])
-    ok_all &= ok
-    for i in range(N_STATE):
-        y_stage[i] = y[i] + h * (
-            A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i]
-        )
-    _, ok = rhs(y_stage, p, mu_t, inv_fr2, k[4])
-    ok_all &= ok
-    for i in range(N_STATE):
-        y_stage[i] = y[i] + h * (
-            A61 * k[0, i] + A62 * k[1, i] + A63 * k[2, i] + A64 * k[3, i] + A65 * k[4, i]
-        )
-    _, ok = rhs(y_stage, p, mu_t, inv_fr2, k[5])
-    ok_all &= ok
-    for i in range(N_STATE):
-        y_new[i] = y[i] + h * (
-            A71 * k[0, i] + A73 * k[2, i] + A74 * k[3, i] + A75 * k[4, i] + A76 * k[5, i]
-        )
-    fx_new, ok = rhs(y_new, p, mu_t, inv_fr2, k[6])
-    ok_all &= ok
-    return fx_new, ok_all
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _held_stages(y, h, k, p, mu_t, inv_fr2, y_stage, y_new):
-    """As :func:`_dormand_prince_stages`, on :func:`rhs_held`. The opening's stages are
-    written out with the model called directly: a branch between models in them, or a
-    model passed as an argument, costs the opening 5-8 % of its run time."""
-    fx_new = 0.0
-    for s in range(1, 7):
-        for i in range(N_STATE):
-            acc = 0.0
-            for j in range(s):
-                acc += DP_A[s, j] * k[j, i]
-            y_stage[i] = y[i] + h * acc
-        fx_new, _ = rhs_held(y_stage, p, mu_t, inv_fr2, k[s])
-    for i in range(N_STATE):
-        y_new[i] = y_stage[i]  # the last stage's point is the fifth-order solution (FSAL)
-    return fx_new, True
-
-
-@njit(**STEP_JIT_OPTIONS)
 def _terminal_event(y, y_new, q, r_collapse, u_stall, y_tmp):
     """The earliest terminal event inside an accepted step from y to y_new: full
     inflation (r_c = 1), collapse (r_c = r_collapse) or stall (dx_f/dt* = u_stall); only
@@ -706,24 +680,26 @@ def _record_history(grid, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, hist, y_t
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _track_peak(t0, f0, t1, f1, best_t, best_f, theta_end, fx_end, t, h, y, q,
+def _track_peak(t0, f0, t1, f1, best_t, best_f, theta_end, fx_end, fx_mid, t, h, y, q,
                 t_prev, h_prev, y_prev, q_prev, p, mu_t, inv_fr2, y_tmp, d_tmp):
     """Peak search of f_x over one accepted step [t, t + theta_end h].
 
     f_x is sampled at the middle of the (possibly truncated) step and at its end
-    (``fx_end``); (t1, f1) is the latest sample before them and (t0, f0) the one before
-    that. A sample larger than both neighbours brackets a peak, refined by golden section
+    (``fx_end``); ``fx_mid`` is f_x at the middle when the step computed it (NaN: not,
+    for a step cut at an event); (t1, f1) is the latest sample before them and (t0, f0)
+    the one before that. A sample larger than both neighbours brackets a peak, refined by golden section
     on the dense output of this step and the previous one.
 
     Returns (t0, f0, t1, f1, best_t, best_f, right-hand-side evaluations) updated.
     """
     t_end = t + theta_end * h
     t_mid = t + 0.5 * theta_end * h
-    _dense_eval(y, q, 0.5 * theta_end, y_tmp)
-    fx_mid, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
     n_rhs = 1
-    if not ok:
-        fx_mid = -np.inf
+    if math.isnan(fx_mid):
+        _dense_eval(y, q, 0.5 * theta_end, y_tmp)
+        fx_mid, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
+        if not ok:
+            fx_mid = -np.inf
     for sample in range(2):
         t2 = t_mid if sample == 0 else t_end
         f2 = fx_mid if sample == 0 else fx_end
@@ -762,7 +738,8 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
         for j in range(points.shape[0]):
             theta = (points[j] * scale - t) / h
             force, _, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
-                                     _dense_component(y, q, Y_GAMMA, theta), p, mu_t, inv_fr2)
+                                        _dense_component(y, q, Y_GAMMA, theta), p[P_K_C],
+                                        p[P_C_D], p[P_B_X], mu_t, inv_fr2)
             out[j] = force * (8.0 / 3.0)
     else:
         for j in range(points.shape[0]):
@@ -770,7 +747,7 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
             force, _, _, _, _, ok = opening_terms(
                 _dense_component(y, q, Y_UF, theta), _dense_component(y, q, Y_R, theta),
                 _dense_component(y, q, Y_W, theta), _dense_component(y, q, Y_GAMMA, theta),
-                p, mu_t, inv_fr2)
+                p[P_K_C], p[P_C_D], p[P_C_R], p[P_B_X], p[P_B_R], p[P_X0], mu_t, inv_fr2)
             out[j] = force * (8.0 / 3.0) if ok else np.nan
 
 
@@ -841,6 +818,681 @@ def _replay_steps(steps, n_kept, axis, scale, values, p, mu_t, inv_fr2):
     return i_grid
 
 
+# ---------------------------------------------------------------------------------------
+# Lanes: the stages of LANES cases side by side
+# ---------------------------------------------------------------------------------------
+# The stages of a step, its error norm and its dense output are computed for LANES cases
+# at once, each with its own state, step size and coefficients, in a structure of arrays:
+# row r of a lane array holds entry r of every lane (lanes[r * LANES + l]), so that the
+# loops over lanes compile to vector instructions (straight-line code, every row at a
+# constant offset of one array, which the vectoriser can tell apart). All that branches
+# per case (acceptance, events, the peak search, histories, bands, the phase switch)
+# runs lane by lane in scalar code. A lane's arithmetic never reads another lane's, so a
+# case gives the same bits in any lane, beside any other cases, for any thread count.
+# A case's run between steps (the integration loop's variables), one row per lane:
+# float64[N_RUN]; counts and codes are stored as floats (exact below 2^53).
+(
+    RS_T, RS_H, RS_T0, RS_F0, RS_T1, RS_F1, RS_BEST_T, RS_BEST_F, RS_T_PREV, RS_H_PREV,
+    RS_OPEN_T, RS_OPEN_F, RS_T_STOP, RS_STOP_STATUS, RS_STATUS, RS_LAST_FAILURE,
+    RS_OPENING_STATUS, RS_N_STEPS, RS_N_REJECTED, RS_N_RHS, RS_I_GRID, RS_HELD, RS_MU_T,
+    RS_INV_FR2,
+) = range(24)
+N_RUN = 24
+
+LANES = 8
+LN_Y = 0                       # the state at the start of the step (N_STATE rows)
+LN_K = LN_Y + N_STATE          # stage s, component i: row LN_K + N_STATE s + i
+LN_Y_NEW = LN_K + 7 * N_STATE  # the fifth-order solution (stage 7's point)
+LN_Q = LN_Y_NEW + N_STATE      # dense output q[j, i]: row LN_Q + N_STATE j + i
+LN_H = LN_Q + 4 * N_STATE      # step size
+LN_HELD = LN_H + 1             # 1.0 once the canopy is held (rhs_held), else 0.0
+LN_FX_NEW = LN_H + 2           # f_x at the fifth-order solution
+LN_OK = LN_H + 3               # 1.0 if every stage had the cone-sphere geometry
+LN_ERR = LN_H + 4              # the scaled RMS norm of the error estimate
+LN_FX_MID = LN_H + 5           # f_x at the middle of the step (-inf off the geometry)
+# The case's coefficients, copied in with its state.
+LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_MU_T, LN_INV_FR2, LN_RTOL, LN_ATOL = range(
+    LN_H + 6, LN_H + 16)
+# The case's run between steps (the RS_* entries that an ordinary step changes) and its
+# limits, for lane_advance; LN_FAST 1.0 where lane_advance may take the case's ordinary
+# steps (in a batch; a case integrated on its own takes every step on the scalar side,
+# which gives the same bits).
+(
+    LN_T, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T, LN_BEST_F,
+    LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE, LN_T_STOP, LN_MAX_STEPS,
+    LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION,
+) = range(LN_H + 16, LN_H + 35)
+LN_Y_PREV = LN_H + 35          # the previous step's start and dense output (the peak
+LN_Q_PREV = LN_Y_PREV + N_STATE  # search brackets across two steps)
+N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
+# What a lane needs of the scalar side after lane_advance (row LN_ATTENTION): nothing
+# (its step was ordinary, and the next one is ready), the step to finish (an event, the
+# lines going slack, a peak bracketed, or a case recording on grids), or the case's end
+# to settle before its next step (the step limit, the end of the phase, a step size
+# underflow).
+ATTEND_NONE, ATTEND_FINISH, ATTEND_END = 0.0, 1.0, 2.0
+# Row LN_OK of a lane whose step lane_advance took (an ordinary step).
+LANE_ORDINARY = 2.0
+# The RS_* entries mirrored in lanes, and their rows.
+LANE_RUN_ENTRIES = (RS_T, RS_H, RS_T_PREV, RS_H_PREV, RS_T0, RS_F0, RS_T1, RS_F1, RS_BEST_T,
+                    RS_BEST_F, RS_N_STEPS, RS_N_REJECTED, RS_N_RHS, RS_LAST_FAILURE)
+LANE_RUN_ROWS = (LN_T, LN_H, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T,
+                 LN_BEST_F, LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE)
+N_LANE_RUN = len(LANE_RUN_ENTRIES)
+LANE_RUN_ENTRY = np.array(LANE_RUN_ENTRIES, dtype=np.int64)
+LANE_RUN_ROW = np.array(LANE_RUN_ROWS, dtype=np.int64)
+
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _stage_point(lanes, l, i, h, s):
+    """Component i of the point of stage s + 1 (s = 1..6) in lane l: y + h sum_j A[s, j]
+    k_j; s = 6 gives the fifth-order solution. s is a constant wherever this is inlined,
+    so that the branches fold away."""
+    y = lanes[(LN_Y + i) * LANES + l]
+    k0 = lanes[(LN_K + i) * LANES + l]
+    if s == 1:
+        return y + h * (A21 * k0)
+    k1 = lanes[(LN_K + N_STATE + i) * LANES + l]
+    if s == 2:
+        return y + h * (A31 * k0 + A32 * k1)
+    k2 = lanes[(LN_K + 2 * N_STATE + i) * LANES + l]
+    if s == 3:
+        return y + h * (A41 * k0 + A42 * k1 + A43 * k2)
+    k3 = lanes[(LN_K + 3 * N_STATE + i) * LANES + l]
+    if s == 4:
+        return y + h * (A51 * k0 + A52 * k1 + A53 * k2 + A54 * k3)
+    k4 = lanes[(LN_K + 4 * N_STATE + i) * LANES + l]
+    if s == 5:
+        return y + h * (A61 * k0 + A62 * k1 + A63 * k2 + A64 * k3 + A65 * k4)
+    k5 = lanes[(LN_K + 5 * N_STATE + i) * LANES + l]
+    return y + h * (A71 * k0 + A73 * k2 + A74 * k3 + A75 * k4 + A76 * k5)
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _lane_model(lanes, l, uf, r, w, gam):
+    """:func:`model_rhs` in lane l at (dx_f/dt*, r_c, dr_c/dt*, gamma), branch-free (both
+    phases' forces, one selected): (d2x_f/dt*2, d2r_c/dt*2, dgamma/dt*, f_x, ok), with
+    the bits of :func:`rhs` (opening) or :func:`rhs_held` (held: r_c = 1 exactly there,
+    where the shared terms of the two have the same bits)."""
+    kc = lanes[LN_KC * LANES + l]
+    cd = lanes[LN_CD * LANES + l]
+    bx = lanes[LN_BX * LANES + l]
+    mu_t = lanes[LN_MU_T * LANES + l]
+    inv_fr2 = lanes[LN_INV_FR2 * LANES + l]
+    force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(
+        uf, r, w, gam, kc, cd, lanes[LN_CR * LANES + l], bx, lanes[LN_BR * LANES + l],
+        lanes[LN_X0 * LANES + l], mu_t, inv_fr2)
+    held_force, held_mu, _, _ = held_terms(uf, gam, kc, cd, bx, mu_t, inv_fr2)
+    held = lanes[LN_HELD * LANES + l] == 1.0
+    if held:
+        force = held_force
+        mu = held_mu
+        radial_acc = 0.0
+        ok = True
+    gamma_rate = inv_fr2 * cos_gam / ((1.0 + bx * (r * r * r) * mu_t) * uf)
+    if inv_fr2 == 0.0:
+        gamma_rate = 0.0  # no gravity: a straight path, even as dx_f/dt* -> 0
+    return g_along - mu * force, radial_acc, gamma_rate, force * (8.0 / 3.0), ok
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _lane_stage(lanes, s):
+    """Stage s + 1 (s = 1..6) of every lane: its derivatives into k[s] and its geometry
+    flag into LN_OK; at s = 6 also the fifth-order solution and f_x there (FSAL)."""
+    row = LN_K + N_STATE * s
+    for l in range(LANES):
+        h = lanes[LN_H * LANES + l]
+        uf = _stage_point(lanes, l, Y_UF, h, s)
+        r = _stage_point(lanes, l, Y_R, h, s)
+        w = _stage_point(lanes, l, Y_W, h, s)
+        gam = _stage_point(lanes, l, Y_GAMMA, h, s)
+        uf_rate, w_rate, gamma_rate, fx, ok = _lane_model(lanes, l, uf, r, w, gam)
+        if s == 6:
+            lanes[(LN_Y_NEW + Y_XF) * LANES + l] = _stage_point(lanes, l, Y_XF, h, s)
+            lanes[(LN_Y_NEW + Y_UF) * LANES + l] = uf
+            lanes[(LN_Y_NEW + Y_R) * LANES + l] = r
+            lanes[(LN_Y_NEW + Y_W) * LANES + l] = w
+            lanes[(LN_Y_NEW + Y_GAMMA) * LANES + l] = gam
+            lanes[LN_FX_NEW * LANES + l] = fx
+        lanes[(row + Y_XF) * LANES + l] = uf
+        lanes[(row + Y_UF) * LANES + l] = uf_rate
+        lanes[(row + Y_R) * LANES + l] = w
+        lanes[(row + Y_W) * LANES + l] = w_rate
+        lanes[(row + Y_GAMMA) * LANES + l] = gamma_rate
+        flag = 1.0 if ok else 0.0
+        if s == 1:
+            lanes[LN_OK * LANES + l] = flag
+        else:
+            lanes[LN_OK * LANES + l] *= flag
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _error_term(lanes, l, i, h, rtol, atol):
+    """The square of component i's local error over its scale, atol + rtol max(|y|,
+    |y_new|): fifth- minus fourth-order solution, h sum_s E_s k_s."""
+    err = h * (E1 * lanes[(LN_K + i) * LANES + l]
+               + E3 * lanes[(LN_K + 2 * N_STATE + i) * LANES + l]
+               + E4 * lanes[(LN_K + 3 * N_STATE + i) * LANES + l]
+               + E5 * lanes[(LN_K + 4 * N_STATE + i) * LANES + l]
+               + E6 * lanes[(LN_K + 5 * N_STATE + i) * LANES + l]
+               + E7 * lanes[(LN_K + 6 * N_STATE + i) * LANES + l])
+    scale = atol + rtol * max(abs(lanes[(LN_Y + i) * LANES + l]),
+                              abs(lanes[(LN_Y_NEW + i) * LANES + l]))
+    ratio = err / scale
+    return ratio * ratio
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _dense_row(lanes, l, i, h):
+    """q[j, i] = h sum_s k[s, i] P[s, j] (without the zeros of P) into the lane's dense
+    output; returns component i at the middle of the step (the bits of _dense_eval)."""
+    k0 = lanes[(LN_K + i) * LANES + l]
+    k2 = lanes[(LN_K + 2 * N_STATE + i) * LANES + l]
+    k3 = lanes[(LN_K + 3 * N_STATE + i) * LANES + l]
+    k4 = lanes[(LN_K + 4 * N_STATE + i) * LANES + l]
+    k5 = lanes[(LN_K + 5 * N_STATE + i) * LANES + l]
+    k6 = lanes[(LN_K + 6 * N_STATE + i) * LANES + l]
+    q0 = h * k0
+    q1 = h * (P12 * k0 + P32 * k2 + P42 * k3 + P52 * k4 + P62 * k5 + P72 * k6)
+    q2 = h * (P13 * k0 + P33 * k2 + P43 * k3 + P53 * k4 + P63 * k5 + P73 * k6)
+    q3 = h * (P14 * k0 + P34 * k2 + P44 * k3 + P54 * k4 + P64 * k5 + P74 * k6)
+    lanes[(LN_Q + i) * LANES + l] = q0
+    lanes[(LN_Q + N_STATE + i) * LANES + l] = q1
+    lanes[(LN_Q + 2 * N_STATE + i) * LANES + l] = q2
+    lanes[(LN_Q + 3 * N_STATE + i) * LANES + l] = q3
+    return lanes[(LN_Y + i) * LANES + l] + 0.5 * (q0 + 0.5 * (q1 + 0.5 * (q2 + 0.5 * q3)))
+
+
+@njit(**STEP_JIT_OPTIONS)
+def lane_step(lanes):
+    """One Dormand-Prince step [2] of every lane from its y, k[0] (first stage, FSAL) and
+    h: stages 2-7, the fifth-order solution and f_x there, the geometry flag, the error
+    norm, the dense output [4] and f_x at the middle of the step (for the peak search).
+    The state of a lane that holds no case is arbitrary: its numbers are never read."""
+    _lane_stage(lanes, 1)
+    _lane_stage(lanes, 2)
+    _lane_stage(lanes, 3)
+    _lane_stage(lanes, 4)
+    _lane_stage(lanes, 5)
+    _lane_stage(lanes, 6)
+    for l in range(LANES):
+        h = lanes[LN_H * LANES + l]
+        rtol = lanes[LN_RTOL * LANES + l]
+        atol = lanes[LN_ATOL * LANES + l]
+        total = (_error_term(lanes, l, 0, h, rtol, atol) + _error_term(lanes, l, 1, h, rtol, atol)
+                 + _error_term(lanes, l, 2, h, rtol, atol)
+                 + _error_term(lanes, l, 3, h, rtol, atol)
+                 + _error_term(lanes, l, 4, h, rtol, atol))
+        lanes[LN_ERR * LANES + l] = math.sqrt(total / N_STATE)
+        _dense_row(lanes, l, Y_XF, h)
+        uf = _dense_row(lanes, l, Y_UF, h)
+        r = _dense_row(lanes, l, Y_R, h)
+        w = _dense_row(lanes, l, Y_W, h)
+        gam = _dense_row(lanes, l, Y_GAMMA, h)
+        _, _, _, fx, ok = _lane_model(lanes, l, uf, r, w, gam)
+        lanes[LN_FX_MID * LANES + l] = fx if ok else -np.inf
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _run_to_lane(lanes, l, p, run, work, fast):
+    """Lane l takes the case's state, first stage, previous step, run, coefficients and
+    limits; ``fast``: whether lane_advance may take its ordinary steps."""
+    for i in range(N_STATE):
+        lanes[(LN_Y + i) * LANES + l] = work[15, i]
+        lanes[(LN_K + i) * LANES + l] = work[0, i]
+        lanes[(LN_Y_PREV + i) * LANES + l] = work[20, i]
+        for j in range(4):
+            lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l] = work[11 + j, i]
+    for e in range(N_LANE_RUN):
+        lanes[LANE_RUN_ROW[e] * LANES + l] = run[LANE_RUN_ENTRY[e]]
+    lanes[LN_HELD * LANES + l] = run[RS_HELD]
+    lanes[LN_KC * LANES + l] = p[P_K_C]
+    lanes[LN_CD * LANES + l] = p[P_C_D]
+    lanes[LN_CR * LANES + l] = p[P_C_R]
+    lanes[LN_BX * LANES + l] = p[P_B_X]
+    lanes[LN_BR * LANES + l] = p[P_B_R]
+    lanes[LN_X0 * LANES + l] = p[P_X0]
+    lanes[LN_MU_T * LANES + l] = run[RS_MU_T]
+    lanes[LN_INV_FR2 * LANES + l] = run[RS_INV_FR2]
+    lanes[LN_RTOL * LANES + l] = p[P_RTOL]
+    lanes[LN_ATOL * LANES + l] = p[P_ATOL]
+    lanes[LN_T_STOP * LANES + l] = run[RS_T_STOP]
+    lanes[LN_MAX_STEPS * LANES + l] = float(int(p[P_MAX_STEPS]))
+    lanes[LN_R_COLLAPSE * LANES + l] = p[P_R_COLLAPSE]
+    lanes[LN_U_STALL * LANES + l] = p[P_U_STALL]
+    lanes[LN_FAST * LANES + l] = 1.0 if fast else 0.0
+    lanes[LN_ATTENTION * LANES + l] = ATTEND_NONE
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _lane_to_run(lanes, l, run, work):
+    """The case's state, first stage, previous step and run back from lane l (after
+    lane_advance has taken steps of its own)."""
+    for i in range(N_STATE):
+        work[15, i] = lanes[(LN_Y + i) * LANES + l]
+        work[0, i] = lanes[(LN_K + i) * LANES + l]
+        work[20, i] = lanes[(LN_Y_PREV + i) * LANES + l]
+        for j in range(4):
+            work[11 + j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+    for e in range(N_LANE_RUN):
+        run[LANE_RUN_ENTRY[e]] = lanes[LANE_RUN_ROW[e] * LANES + l]
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _keep_if(lanes, row, l, take, value):
+    """lanes[row, l] = value where ``take``, unchanged elsewhere (a select)."""
+    old = lanes[row * LANES + l]
+    lanes[row * LANES + l] = value if take else old
+
+
+@njit(**STEP_JIT_OPTIONS)
+def lane_advance(lanes):
+    """After :func:`lane_step`, the ordinary outcomes of every lane's step, branch-free:
+    a rejected step (a smaller step size) or an accepted one with no event, no slack
+    lines and no peak bracketed in it (the peak-search samples moved on, the state
+    advanced, the next step size chosen); then the next step's checks. Every other
+    outcome, and every step of a lane that is not fast, is left untouched for the scalar
+    side (row LN_ATTENTION). The arithmetic is that of :func:`_step_finish` and
+    :func:`_step_ready`, which give the same bits."""
+    for l in range(LANES):
+        fast = lanes[LN_FAST * LANES + l] == 1.0
+        ok = lanes[LN_OK * LANES + l] == 1.0
+        err = lanes[LN_ERR * LANES + l]
+        h = lanes[LN_H * LANES + l]
+        t = lanes[LN_T * LANES + l]
+        finite = math.isfinite(err)
+        accepted = ok & finite & (err <= 1.0)
+        factor = _step_factor(err)
+        h_rejected = h * max(FACTOR_MIN, factor)
+        failure = float(ST_STEP_SIZE_UNDERFLOW)
+        if not finite:
+            h_rejected = h * 0.1
+            failure = float(ST_NON_FINITE)
+        if not ok:
+            h_rejected = h * 0.25
+            failure = float(ST_GEOMETRY_IMPOSSIBLE)
+
+        r_new = lanes[(LN_Y_NEW + Y_R) * LANES + l]
+        fx_new = lanes[LN_FX_NEW * LANES + l]
+        fx_mid = lanes[LN_FX_MID * LANES + l]
+        event = (((r_new >= 1.0) & (lanes[(LN_Y + Y_R) * LANES + l] < 1.0))
+                 | (r_new <= lanes[LN_R_COLLAPSE * LANES + l])
+                 | (lanes[(LN_Y_NEW + Y_UF) * LANES + l] <= lanes[LN_U_STALL * LANES + l]))
+        slack = (fx_new < 0.0) & math.isfinite(fx_new)
+        f0 = lanes[LN_F0 * LANES + l]
+        t1 = lanes[LN_T1 * LANES + l]
+        f1 = lanes[LN_F1 * LANES + l]
+        best_f = lanes[LN_BEST_F * LANES + l]
+        t_mid = t + 0.5 * h
+        t_end = t + h
+        above = best_f - 1e-12 * abs(best_f)
+        bracket = (((f1 >= f0) & (f1 > fx_mid) & (f1 > above) & (t1 > 0.0))
+                   | ((fx_mid >= f1) & (fx_mid > fx_new) & (fx_mid > above) & (t_mid > 0.0)))
+        ordinary = fast & accepted & (not (event | slack | bracket))
+        rejected = fast & (not accepted)
+
+        n_steps = lanes[LN_N_STEPS * LANES + l] + (1.0 if ordinary else 0.0)
+        t_next = t_end if ordinary else t
+        h_next = h * (FACTOR_MAX if err == 0.0 else min(FACTOR_MAX, factor))
+        h_next = h_rejected if rejected else h_next
+        t_stop = lanes[LN_T_STOP * LANES + l]
+        h_cut = min(h_next, t_stop - t_next)
+        ends = ((n_steps >= lanes[LN_MAX_STEPS * LANES + l]) | (t_stop - t_next <= 1e-12 * t_stop)
+                | (not (h_cut > 1e-13 * max(1.0, abs(t_next)))))
+        moved = ordinary | rejected
+        attention = ATTEND_FINISH
+        if moved:
+            attention = ATTEND_END if ends else ATTEND_NONE
+        lanes[LN_ATTENTION * LANES + l] = attention
+        _keep_if(lanes, LN_H, l, moved, h_next if ends else h_cut)
+        _keep_if(lanes, LN_N_STEPS, l, ordinary, n_steps)
+        _keep_if(lanes, LN_N_RHS, l, moved, lanes[LN_N_RHS * LANES + l]
+                 + (7.0 if ordinary else 6.0))
+        _keep_if(lanes, LN_N_REJECTED, l, rejected, lanes[LN_N_REJECTED * LANES + l] + 1.0)
+        _keep_if(lanes, LN_LAST_FAILURE, l, moved,
+                 failure if rejected else float(ST_STEP_SIZE_UNDERFLOW))
+        # The peak search's samples: the middle and the end of the step.
+        _keep_if(lanes, LN_T0, l, ordinary, t_mid)
+        _keep_if(lanes, LN_F0, l, ordinary, fx_mid)
+        _keep_if(lanes, LN_T1, l, ordinary, t_end)
+        _keep_if(lanes, LN_F1, l, ordinary, fx_new)
+        higher = ordinary & (fx_new > best_f)
+        _keep_if(lanes, LN_BEST_T, l, higher, t_end)
+        _keep_if(lanes, LN_BEST_F, l, higher, fx_new)
+        _keep_if(lanes, LN_T_PREV, l, ordinary, t)
+        _keep_if(lanes, LN_H_PREV, l, ordinary, h)
+        _keep_if(lanes, LN_T, l, ordinary, t_end)
+        # Ordinary lanes marked (the geometry flag is no longer needed), for the moves of
+        # the state below and for the scalar side, which records such a step on grids.
+        lanes[LN_OK * LANES + l] = LANE_ORDINARY if ordinary else lanes[LN_OK * LANES + l]
+    for i in range(N_STATE):
+        for l in range(LANES):
+            ordinary = lanes[LN_OK * LANES + l] == LANE_ORDINARY
+            _keep_if(lanes, LN_Y_PREV + i, l, ordinary, lanes[(LN_Y + i) * LANES + l])
+            _keep_if(lanes, LN_Y + i, l, ordinary, lanes[(LN_Y_NEW + i) * LANES + l])
+            _keep_if(lanes, LN_K + i, l, ordinary, lanes[(LN_K + 6 * N_STATE + i) * LANES + l])
+    for i in range(4 * N_STATE):
+        for l in range(LANES):
+            ordinary = lanes[LN_OK * LANES + l] == LANE_ORDINARY
+            _keep_if(lanes, LN_Q_PREV + i, l, ordinary, lanes[(LN_Q + i) * LANES + l])
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _unload_lane(lanes, l, work):
+    """The accepted step of lane l into the case's scratch rows: the fifth-order solution
+    (work[16]), the dense output (work[7:11]) and the last stage (work[6], FSAL)."""
+    for i in range(N_STATE):
+        work[16, i] = lanes[(LN_Y_NEW + i) * LANES + l]
+        work[6, i] = lanes[(LN_K + 6 * N_STATE + i) * LANES + l]
+        for j in range(4):
+            work[7 + j, i] = lanes[(LN_Q + N_STATE * j + i) * LANES + l]
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _record_lane_step(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time,
+                      time_to_t_star, grid_t_normalized, fx_t_star, fx_time, fx_t_normalized,
+                      steps):
+    """The history and band values inside the ordinary step that lane_advance just took
+    in lane l (from the lane's previous-step rows; the scratch rows of the previous step,
+    work[20] and work[11:15], serve as its copy until the lane hands its run back)."""
+    y = work[20]
+    q = work[11:15]
+    for i in range(N_STATE):
+        y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
+        for j in range(4):
+            q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+    t = lanes[LN_T_PREV * LANES + l]
+    h = lanes[LN_H_PREV * LANES + l]
+    t_end = lanes[LN_T * LANES + l]
+    mu_t = run[RS_MU_T]
+    inv_fr2 = run[RS_INV_FR2]
+    if grid.shape[0] > 0:
+        i_grid, n_eval = _record_history(grid, int(run[RS_I_GRID]), t, h, t_end, y, q, p, mu_t,
+                                         inv_fr2, hist, work[18], work[19])
+        run[RS_I_GRID] = i_grid
+        lanes[LN_N_RHS * LANES + l] += n_eval
+    if grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0:
+        _record_step_bands(work[BAND_CURSOR], steps, t, h, t_end, y, q, p, mu_t, inv_fr2,
+                           run[RS_HELD] == 1.0, grid_t_star, grid_time, time_to_t_star,
+                           grid_t_normalized, fx_t_star, fx_time, fx_t_normalized)
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _case_start(p, grid, out, hist, work, run, fx_t_star, fx_time, fx_t_normalized):
+    """Set up a case: NaN results, history and band values, the initial state, its
+    first stage and step size, the run state. Returns (status, done): done True if the
+    case ended before its first step with nothing more to record (invalid inputs, no
+    geometry at the start)."""
+    for i in range(N_OUT):
+        out[i] = np.nan
+    for i in range(hist.shape[0]):
+        for j in range(N_HIST):
+            hist[i, j] = np.nan
+    fx_t_star[:] = np.nan
+    fx_time[:] = np.nan
+    fx_t_normalized[:] = np.nan
+    work[BAND_CURSOR, :] = 0.0
+    out[O_N_STEPS] = 0.0
+    out[O_N_REJECTED] = 0.0
+    out[O_N_RHS] = 0.0
+    status = _validate(p)
+    if status != ST_RUNNING:
+        return status, True
+
+    kt = p[P_K_T]
+    mu_t = 0.0 if math.isinf(kt) else 1.0 / kt
+    fr = p[P_FROUDE]
+    inv_fr2 = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
+    k0 = work[0]
+    y = work[15]
+    work[11:15, :] = 0.0  # q_prev
+    work[20, :] = 0.0  # y_prev
+    work[:, Y_PHASE] = PHASE_OPENING
+    y[Y_XF] = 0.0
+    y[Y_UF] = p[P_DXDT0]
+    y[Y_R] = p[P_R0]
+    y[Y_W] = p[P_DRDT0]
+    y[Y_GAMMA] = p[P_GAMMA0]
+    fx, ok = rhs(y, p, mu_t, inv_fr2, k0)
+    if not ok:
+        return ST_GEOMETRY_IMPOSSIBLE, True
+    start_finite = True
+    for i in range(N_STATE):
+        start_finite &= math.isfinite(k0[i])
+    i_grid = 0
+    while i_grid < grid.shape[0] and grid[i_grid] < 0.0:
+        i_grid += 1
+    status = ST_RUNNING if start_finite else ST_NON_FINITE
+    if status == ST_RUNNING and fx < 0.0:
+        status = ST_SLACK_LINES
+
+    run[RS_T] = 0.0
+    run[RS_H] = _initial_step(y, k0, p, mu_t, inv_fr2, p[P_RTOL], p[P_ATOL], work[18], work[19])
+    # Samples of f_x, every half step: (t1, f1) the latest, (t0, f0) the one before.
+    run[RS_T0], run[RS_F0] = 0.0, -np.inf
+    run[RS_T1], run[RS_F1] = 0.0, fx
+    run[RS_BEST_T], run[RS_BEST_F] = 0.0, fx
+    run[RS_T_PREV], run[RS_H_PREV] = 0.0, 0.0
+    # The opening's peak, kept when the held phase starts its own search.
+    run[RS_OPEN_T], run[RS_OPEN_F] = np.nan, np.nan
+    # The end of the current phase and the status that reaching it sets.
+    run[RS_T_STOP] = p[P_T_MAX]
+    run[RS_STOP_STATUS] = ST_NOT_INFLATED_BY_T_MAX
+    run[RS_STATUS] = status
+    run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
+    run[RS_OPENING_STATUS] = ST_RUNNING
+    run[RS_N_STEPS] = 0.0
+    run[RS_N_REJECTED] = 0.0
+    run[RS_N_RHS] = 2.0  # the first stage and the initial step's trial
+    run[RS_I_GRID] = i_grid
+    run[RS_HELD] = 0.0
+    run[RS_MU_T] = mu_t
+    run[RS_INV_FR2] = inv_fr2
+    return status, False
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _step_ready(p, run):
+    """Whether the case takes another step (then its step size, cut at the end of the
+    phase, is in run[RS_H]); if not, run[RS_STATUS] says why."""
+    if run[RS_STATUS] != ST_RUNNING:
+        return False
+    if run[RS_N_STEPS] >= int(p[P_MAX_STEPS]):
+        run[RS_STATUS] = ST_STEP_LIMIT
+        return False
+    t = run[RS_T]
+    t_stop = run[RS_T_STOP]
+    if t_stop - t <= 1e-12 * t_stop:
+        run[RS_STATUS] = run[RS_STOP_STATUS]
+        return False
+    h = min(run[RS_H], t_stop - t)
+    if not (h > 1e-13 * max(1.0, abs(t))):  # also catches a NaN step size
+        run[RS_STATUS] = run[RS_LAST_FAILURE]
+        return False
+    run[RS_H] = h
+    return True
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _reject_step(run, lanes, l):
+    """A step of lane l that fails (a stage off the geometry, a non-finite or too large
+    error): a smaller step, and the failure that a step size underflow would report.
+    Returns False for an accepted step."""
+    err = lanes[LN_ERR * LANES + l]
+    if lanes[LN_OK * LANES + l] != 1.0:
+        # A stage left the cone-sphere geometry: a smaller step may stay inside it.
+        run[RS_LAST_FAILURE] = ST_GEOMETRY_IMPOSSIBLE
+        run[RS_H] *= 0.25
+    elif not math.isfinite(err):
+        run[RS_LAST_FAILURE] = ST_NON_FINITE
+        run[RS_H] *= 0.1
+    elif err > 1.0:
+        run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
+        run[RS_H] *= max(FACTOR_MIN, _step_factor(err))
+    else:
+        return False
+    run[RS_N_REJECTED] += 1.0
+    return True
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _start_held_phase(p, run, work):
+    """Full inflation in the continued mode: restart on the held canopy from the
+    projected state (r_c = 1, dr_c/dt* = 0, dx_f/dt* kept), with a new first stage, a
+    new initial step and a new peak search."""
+    t = run[RS_T]
+    run[RS_OPENING_STATUS] = run[RS_STATUS]
+    run[RS_OPEN_T], run[RS_OPEN_F] = run[RS_BEST_T], run[RS_BEST_F]
+    run[RS_HELD] = 1.0
+    work[:, Y_PHASE] = PHASE_HELD
+    y = work[15]
+    y[Y_R] = 1.0
+    y[Y_W] = 0.0
+    mu_t = run[RS_MU_T]
+    inv_fr2 = run[RS_INV_FR2]
+    fx, _ = model_rhs(y, p, mu_t, inv_fr2, work[0])
+    run[RS_H] = _initial_step(y, work[0], p, mu_t, inv_fr2, p[P_RTOL], p[P_ATOL], work[18],
+                              work[19])
+    run[RS_N_RHS] += 2.0
+    run[RS_BEST_T], run[RS_BEST_F] = t, fx
+    run[RS_T1], run[RS_F1] = t, fx
+    run[RS_T0], run[RS_F0] = t, -np.inf
+    run[RS_T_PREV], run[RS_H_PREV] = t, 0.0
+    t_end_held = (1.0 + p[P_POST_INFLATION]) * t
+    run[RS_T_STOP] = min(p[P_T_MAX], t_end_held)
+    run[RS_STOP_STATUS] = (ST_END_REACHED if t_end_held <= p[P_T_MAX]
+                           else ST_NOT_INFLATED_BY_T_MAX)
+    run[RS_STATUS] = ST_SLACK_LINES if fx < 0.0 else ST_RUNNING
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, time_to_t_star,
+                 grid_t_normalized, fx_t_star, fx_time, fx_t_normalized, steps, out):
+    """The step that lane l computed for the case: rejected (a smaller step), or accepted
+    and cut at a terminal event inside it, its history, peak search and band values
+    recorded, the state advanced, and the next step size chosen (or the held phase
+    started at full inflation in the continued mode)."""
+    run[RS_N_RHS] += 6.0
+    if _reject_step(run, lanes, l):
+        return
+    # Accepted step [t, t + h], cut at a terminal event inside it.
+    mu_t = run[RS_MU_T]
+    inv_fr2 = run[RS_INV_FR2]
+    t = run[RS_T]
+    h = run[RS_H]
+    held = run[RS_HELD] == 1.0
+    err = lanes[LN_ERR * LANES + l]
+    q = work[7:11]
+    y = work[15]
+    y_new = work[16]
+    y_tmp = work[18]
+    d_tmp = work[19]
+    _unload_lane(lanes, l, work)
+    run[RS_N_STEPS] += 1.0
+    run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
+    fx_new = lanes[LN_FX_NEW * LANES + l]
+    n_rhs = 0
+    theta_end, status = _terminal_event(y, y_new, q, p[P_R_COLLAPSE], p[P_U_STALL], y_tmp)
+    if status != ST_RUNNING:
+        _dense_eval(y, q, theta_end, y_new)
+        fx_new, ok = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
+        n_rhs += 1
+        if not ok:
+            fx_new = -np.inf
+    if fx_new < 0.0 and math.isfinite(fx_new):
+        # The lines went slack before the step's end (or its event).
+        theta_end, n_eval = _locate_slack(y, q, theta_end, run[RS_F1], fx_new, p, mu_t, inv_fr2,
+                                          y_tmp, d_tmp)
+        status = ST_SLACK_LINES
+        _dense_eval(y, q, theta_end, y_new)
+        fx_new, _ = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
+        n_rhs += n_eval + 1
+    t_end = t + theta_end * h
+
+    i_grid, n_eval = _record_history(grid, int(run[RS_I_GRID]), t, h, t_end, y, q, p, mu_t,
+                                     inv_fr2, hist, y_tmp, d_tmp)
+    run[RS_I_GRID] = i_grid
+    n_rhs += n_eval
+    fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
+    (run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T], run[RS_BEST_F],
+     n_eval) = _track_peak(run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T],
+                           run[RS_BEST_F], theta_end, fx_new, fx_mid, t, h, y, q,
+                           run[RS_T_PREV], run[RS_H_PREV], work[20], work[11:15], p, mu_t,
+                           inv_fr2, y_tmp, d_tmp)
+    n_rhs += n_eval
+    if grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0:
+        _record_step_bands(work[BAND_CURSOR], steps, t, h, t_end, y, q, p, mu_t, inv_fr2, held,
+                           grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
+                           fx_t_star, fx_time, fx_t_normalized)
+    run[RS_N_RHS] += n_rhs
+
+    # Advance.
+    for i in range(N_STATE):
+        work[20, i] = y[i]
+        for j in range(4):
+            work[11 + j, i] = q[j, i]
+        y[i] = y_new[i]
+        work[0, i] = work[6, i]
+    run[RS_T_PREV], run[RS_H_PREV] = t, h
+    run[RS_T] = t_end
+    run[RS_STATUS] = status
+    if status == ST_INFLATED:
+        out[O_T_INFLATION] = t_end
+        out[O_FX_AT_INFLATION] = run[RS_F1]
+        out[O_X_AT_INFLATION] = y[Y_XF]
+        out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
+        cursor = work[BAND_CURSOR]
+        if grid_t_normalized.shape[0] > 0 and cursor[C_KEPT] >= 0.0:
+            cursor[C_T_INFLATED] = t_end
+            cursor[C_T_NORMALIZED] = _replay_steps(steps, int(cursor[C_KEPT]),
+                                                   grid_t_normalized, t_end, fx_t_normalized,
+                                                   p, mu_t, inv_fr2)
+        if p[P_MODE] == MODE_CONTINUED:
+            _start_held_phase(p, run, work)
+            return
+    if status != ST_RUNNING:
+        return
+    factor = FACTOR_MAX if err == 0.0 else min(FACTOR_MAX, _step_factor(err))
+    run[RS_H] = h * factor
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _case_end(p, run, work, out):
+    """The results of a case whose integration has ended; returns its status (the
+    opening's, in the continued mode)."""
+    y = work[15]
+    status = int(run[RS_STATUS])
+    out[O_N_STEPS] = run[RS_N_STEPS]
+    out[O_N_REJECTED] = run[RS_N_REJECTED]
+    out[O_N_RHS] = run[RS_N_RHS]
+    out[O_T_END] = run[RS_T]
+    out[O_X_END] = y[Y_XF]
+    out[O_VELOCITY_END] = y[Y_UF]
+    out[O_R_END] = y[Y_R]
+    out[O_GAMMA_END] = y[Y_GAMMA]
+    out[O_FX_END] = run[RS_F1]
+    best_t, best_f = run[RS_BEST_T], run[RS_BEST_F]
+    if run[RS_HELD] == 1.0:
+        open_t, open_f = run[RS_OPEN_T], run[RS_OPEN_F]
+        out[O_CONTINUED_END] = status
+        out[O_FX_MAX] = open_f
+        out[O_T_FX_MAX] = open_t
+        if best_f > open_f:
+            out[O_FX_PEAK] = best_f
+            out[O_T_FX_PEAK] = best_t
+        else:
+            out[O_FX_PEAK] = open_f
+            out[O_T_FX_PEAK] = open_t
+        return int(run[RS_OPENING_STATUS])
+    if run[RS_N_STEPS] > 0 or status == ST_INFLATED or status == ST_SLACK_LINES:
+        out[O_FX_MAX] = best_f
+        out[O_T_FX_MAX] = best_t
+        out[O_FX_PEAK] = best_f
+        out[O_T_FX_PEAK] = best_t
+    return status
+
+
 @njit(**JIT_OPTIONS)
 def integrate(p, grid, out, hist, work):
     """:func:`integrate_on_grids` without band grids: the results, and the history on
@@ -905,227 +1557,19 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
     over the whole history (equal to them in the paper mode); O_*_AT_INFLATION the state
     and f_x at r_c = 1 (from the opening's equations); O_*_END the end of the history.
     """
-    for i in range(N_OUT):
-        out[i] = np.nan
-    for i in range(hist.shape[0]):
-        for j in range(N_HIST):
-            hist[i, j] = np.nan
-    fx_t_star[:] = np.nan
-    fx_time[:] = np.nan
-    fx_t_normalized[:] = np.nan
-    keep_steps = grid_t_normalized.shape[0] > 0
-    record_bands = grid_t_star.shape[0] + grid_time.shape[0] > 0 or keep_steps
-    cursor = work[BAND_CURSOR]
-    cursor[:] = 0.0
-    out[O_N_STEPS] = 0.0
-    out[O_N_REJECTED] = 0.0
-    out[O_N_RHS] = 0.0
-    status = _validate(p)
-    if status != ST_RUNNING:
+    run = np.empty(N_RUN)
+    status, done = _case_start(p, grid, out, hist, work, run, fx_t_star, fx_time,
+                               fx_t_normalized)
+    if done:
         return status
+    lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
+    while _step_ready(p, run):
+        _run_to_lane(lanes, 0, p, run, work, False)
+        lane_step(lanes)
+        _step_finish(lanes, 0, p, run, work, grid, hist, grid_t_star, grid_time, time_to_t_star,
+                     grid_t_normalized, fx_t_star, fx_time, fx_t_normalized, steps, out)
+    return _case_end(p, run, work, out)
 
-    kt = p[P_K_T]
-    mu_t = 0.0 if math.isinf(kt) else 1.0 / kt
-    fr = p[P_FROUDE]
-    inv_fr2 = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
-    rtol = p[P_RTOL]
-    atol = p[P_ATOL]
-    t_max = p[P_T_MAX]
-    max_steps = int(p[P_MAX_STEPS])
-    continued = p[P_MODE] == MODE_CONTINUED
-
-    k = work[0:7]
-    q = work[7:11]
-    q_prev = work[11:15]
-    y = work[15]
-    y_new = work[16]
-    y_stage = work[17]
-    y_tmp = work[18]
-    d_tmp = work[19]
-    y_prev = work[20]
-    q_prev[:, :] = 0.0
-    y_prev[:] = 0.0
-    work[:, Y_PHASE] = PHASE_OPENING
-
-    y[Y_XF] = 0.0
-    y[Y_UF] = p[P_DXDT0]
-    y[Y_R] = p[P_R0]
-    y[Y_W] = p[P_DRDT0]
-    y[Y_GAMMA] = p[P_GAMMA0]
-    held = False
-    fx, ok = rhs(y, p, mu_t, inv_fr2, k[0])
-    n_rhs = 1
-    if not ok:
-        return ST_GEOMETRY_IMPOSSIBLE
-    start_finite = True
-    for i in range(N_STATE):
-        start_finite &= math.isfinite(k[0, i])
-
-    # Samples of f_x, every half step: (t1, f1) the latest, (t0, f0) the one before.
-    best_t, best_f = 0.0, fx
-    t1, f1 = 0.0, fx
-    t0, f0 = 0.0, -np.inf
-    t_prev, h_prev = 0.0, 0.0
-    # The opening's peak, kept when the held phase starts its own search.
-    open_t, open_f = np.nan, np.nan
-    opening_status = ST_RUNNING
-
-    t = 0.0
-    h = _initial_step(y, k[0], p, mu_t, inv_fr2, rtol, atol, y_tmp, d_tmp)
-    n_rhs += 1
-    n_steps = 0
-    n_rejected = 0
-    i_grid = 0
-    while i_grid < grid.shape[0] and grid[i_grid] < 0.0:
-        i_grid += 1
-    status = ST_RUNNING if start_finite else ST_NON_FINITE
-    if status == ST_RUNNING and fx < 0.0:
-        status = ST_SLACK_LINES
-    last_failure = ST_STEP_SIZE_UNDERFLOW
-    # The end of the current phase and the status that reaching it sets.
-    t_stop = t_max
-    stop_status = ST_NOT_INFLATED_BY_T_MAX
-
-    while status == ST_RUNNING:
-        if n_steps >= max_steps:
-            status = ST_STEP_LIMIT
-            break
-        if t_stop - t <= 1e-12 * t_stop:
-            status = stop_status
-            break
-        h = min(h, t_stop - t)
-        if not (h > 1e-13 * max(1.0, abs(t))):  # also catches a NaN step size
-            status = last_failure
-            break
-
-        if held:
-            fx_new, ok = _held_stages(y, h, k, p, mu_t, inv_fr2, y_stage, y_new)
-        else:
-            fx_new, ok = _dormand_prince_stages(y, h, k, p, mu_t, inv_fr2, y_stage, y_new)
-        n_rhs += 6
-        if not ok:
-            # A stage left the cone-sphere geometry: a smaller step may stay inside it.
-            last_failure = ST_GEOMETRY_IMPOSSIBLE
-            n_rejected += 1
-            h *= 0.25
-            continue
-        err = _error_norm(y, y_new, k, h, rtol, atol)
-        if not math.isfinite(err):
-            last_failure = ST_NON_FINITE
-            n_rejected += 1
-            h *= 0.1
-            continue
-        if err > 1.0:
-            last_failure = ST_STEP_SIZE_UNDERFLOW
-            n_rejected += 1
-            h *= max(FACTOR_MIN, SAFETY * err**ERROR_EXPONENT)
-            continue
-
-        # Accepted step [t, t + h], cut at a terminal event inside it.
-        n_steps += 1
-        last_failure = ST_STEP_SIZE_UNDERFLOW
-        _dense_coefficients(k, h, q)
-        theta_end, status = _terminal_event(y, y_new, q, p[P_R_COLLAPSE], p[P_U_STALL], y_tmp)
-        if status != ST_RUNNING:
-            _dense_eval(y, q, theta_end, y_new)
-            fx_new, ok = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
-            n_rhs += 1
-            if not ok:
-                fx_new = -np.inf
-        if fx_new < 0.0 and math.isfinite(fx_new):
-            # The lines went slack before the step's end (or its event).
-            theta_end, n_eval = _locate_slack(y, q, theta_end, f1, fx_new, p, mu_t, inv_fr2,
-                                              y_tmp, d_tmp)
-            status = ST_SLACK_LINES
-            _dense_eval(y, q, theta_end, y_new)
-            fx_new, _ = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
-            n_rhs += n_eval + 1
-        t_end = t + theta_end * h
-
-        i_grid, n_eval = _record_history(grid, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2,
-                                         hist, y_tmp, d_tmp)
-        n_rhs += n_eval
-        t0, f0, t1, f1, best_t, best_f, n_eval = _track_peak(
-            t0, f0, t1, f1, best_t, best_f, theta_end, fx_new, t, h, y, q,
-            t_prev, h_prev, y_prev, q_prev, p, mu_t, inv_fr2, y_tmp, d_tmp,
-        )
-        n_rhs += n_eval
-        if record_bands:
-            _record_step_bands(cursor, steps, t, h, t_end, y, q, p, mu_t, inv_fr2, held,
-                               grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
-                               fx_t_star, fx_time, fx_t_normalized)
-
-        # Advance.
-        for i in range(N_STATE):
-            y_prev[i] = y[i]
-            for j in range(4):
-                q_prev[j, i] = q[j, i]
-        t_prev, h_prev = t, h
-        for i in range(N_STATE):
-            y[i] = y_new[i]
-            k[0, i] = k[6, i]
-        t = t_end
-        if status == ST_INFLATED:
-            out[O_T_INFLATION] = t
-            out[O_FX_AT_INFLATION] = f1
-            out[O_X_AT_INFLATION] = y[Y_XF]
-            out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
-            if keep_steps and cursor[C_KEPT] >= 0.0:
-                cursor[C_T_INFLATED] = t
-                cursor[C_T_NORMALIZED] = _replay_steps(steps, int(cursor[C_KEPT]),
-                                                       grid_t_normalized, t, fx_t_normalized,
-                                                       p, mu_t, inv_fr2)
-            if continued:
-                # Restart on the held canopy from the projected state.
-                opening_status = status
-                open_t, open_f = best_t, best_f
-                held = True
-                work[:, Y_PHASE] = PHASE_HELD
-                y[Y_R] = 1.0
-                y[Y_W] = 0.0
-                fx, _ = model_rhs(y, p, mu_t, inv_fr2, k[0])
-                h = _initial_step(y, k[0], p, mu_t, inv_fr2, rtol, atol, y_tmp, d_tmp)
-                n_rhs += 2
-                best_t, best_f = t, fx
-                t1, f1 = t, fx
-                t0, f0 = t, -np.inf
-                t_prev, h_prev = t, 0.0
-                t_end_held = (1.0 + p[P_POST_INFLATION]) * t
-                t_stop = min(t_max, t_end_held)
-                stop_status = ST_END_REACHED if t_end_held <= t_max else ST_NOT_INFLATED_BY_T_MAX
-                status = ST_SLACK_LINES if fx < 0.0 else ST_RUNNING
-                continue
-        if status != ST_RUNNING:
-            break
-        factor = FACTOR_MAX if err == 0.0 else min(FACTOR_MAX, SAFETY * err**ERROR_EXPONENT)
-        h *= factor
-
-    out[O_N_STEPS] = n_steps
-    out[O_N_REJECTED] = n_rejected
-    out[O_N_RHS] = n_rhs
-    out[O_T_END] = t
-    out[O_X_END] = y[Y_XF]
-    out[O_VELOCITY_END] = y[Y_UF]
-    out[O_R_END] = y[Y_R]
-    out[O_GAMMA_END] = y[Y_GAMMA]
-    out[O_FX_END] = f1
-    if held:
-        out[O_CONTINUED_END] = status
-        out[O_FX_MAX] = open_f
-        out[O_T_FX_MAX] = open_t
-        if best_f > open_f:
-            out[O_FX_PEAK] = best_f
-            out[O_T_FX_PEAK] = best_t
-        else:
-            out[O_FX_PEAK] = open_f
-            out[O_T_FX_PEAK] = open_t
-        return opening_status
-    if n_steps > 0 or status == ST_INFLATED or status == ST_SLACK_LINES:
-        out[O_FX_MAX] = best_f
-        out[O_T_FX_MAX] = best_t
-        out[O_FX_PEAK] = best_f
-        out[O_T_FX_PEAK] = best_t
-    return status
 
 
 def new_work():
@@ -1182,6 +1626,120 @@ def histogram_counts(values, edges, counts):
         _count_row(values[i], 1.0, edges, counts)
 
 
+@njit(**STEP_JIT_OPTIONS)
+def _count_case(fx_t_star, fx_time, fx_t_normalized, force_scale, fx_edges, force_edges,
+                counts_t_star, counts_time_force, counts_t_normalized,
+                counts_t_normalized_force):
+    """A case's band values into the histograms (see :func:`integrate_batch_bands`)."""
+    _count_row(fx_t_star, 1.0, fx_edges, counts_t_star)
+    _count_row(fx_time, force_scale, force_edges, counts_time_force)
+    _count_row(fx_t_normalized, 1.0, fx_edges, counts_t_normalized)
+    _count_row(fx_t_normalized, force_scale, force_edges, counts_t_normalized_force)
+
+
+@njit(**JIT_OPTIONS)
+def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid_time,
+                    time_to_t_star, grid_t_normalized, force_scale, fx_edges, force_edges,
+                    counts_t_star, counts_time_force, counts_t_normalized,
+                    counts_t_normalized_force, count_bands, steps_capacity):
+    """Integrate cases lo..hi-1 of ``params``, LANES at a time (:func:`lane_step`), each
+    lane taking the next case as soon as its own ends: the results into out[i] and
+    status[i]; the history of case i on grids[i] into hists[i] (or on grids[0] into
+    hists[0] when they have one row: no history when that row is empty); with
+    ``count_bands``, the band values of every case (the grids of
+    :func:`integrate_on_grids`; time_to_t_star[i], force_scale[i] case i's) added to
+    the counts_* histograms (int64[n_grid, n_edges + 2]).
+
+    ``steps_capacity``: the opening steps that a lane's buffer holds at first (for the
+    t / t_i grid); an opening that needs more doubles the buffers and is integrated
+    again (with the same results).
+    """
+    lanes = np.zeros(N_LANE_ROWS * LANES)
+    works = np.zeros((LANES, N_WORK, N_ROW))
+    runs = np.zeros((LANES, N_RUN))
+    case_of = np.full(LANES, -1, dtype=np.int64)
+    fx_t_star = np.empty((LANES, grid_t_star.shape[0]))
+    fx_time = np.empty((LANES, grid_time.shape[0]))
+    fx_t_normalized = np.empty((LANES, grid_t_normalized.shape[0]))
+    rows = max(steps_capacity, 1) if grid_t_normalized.shape[0] > 0 else 1
+    steps = np.empty((LANES, rows, STEP_ROWS, N_STATE))
+    own_grids = grids.shape[0] > 1
+    records = grids.shape[1] > 0 or count_bands
+    next_case = lo
+    while True:
+        n_active = 0
+        for l in range(LANES):
+            c = case_of[l]
+            attention = lanes[LN_ATTENTION * LANES + l]
+            g = c if own_grids else 0
+            if c >= 0 and records and lanes[LN_OK * LANES + l] == LANE_ORDINARY:
+                _record_lane_step(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
+                                  grid_t_star, grid_time,
+                                  time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
+                                  grid_t_normalized, fx_t_star[l], fx_time[l],
+                                  fx_t_normalized[l], steps[l])
+            if c >= 0 and attention == ATTEND_NONE:
+                n_active += 1  # lane_advance took the step and the next one is ready
+                continue
+            if c >= 0:
+                _lane_to_run(lanes, l, runs[l], works[l])
+                if attention == ATTEND_FINISH:
+                    _step_finish(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
+                                 grid_t_star, grid_time,
+                                 time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
+                                 grid_t_normalized, fx_t_star[l], fx_time[l],
+                                 fx_t_normalized[l], steps[l], out[c])
+            # Until lane l holds a case that takes a step: end the one that has ended,
+            # start the next.
+            while True:
+                c = case_of[l]
+                g = c if own_grids else 0
+                if c < 0:
+                    if next_case >= hi:
+                        break
+                    c = next_case
+                    g = c if own_grids else 0
+                    next_case += 1
+                    case_of[l] = c
+                    code, done = _case_start(params[c], grids[g], out[c], hists[g], works[l],
+                                             runs[l], fx_t_star[l], fx_time[l],
+                                             fx_t_normalized[l])
+                    if done:
+                        status[c] = code
+                        if count_bands:
+                            _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l],
+                                        force_scale[c], fx_edges, force_edges, counts_t_star,
+                                        counts_time_force, counts_t_normalized,
+                                        counts_t_normalized_force)
+                        case_of[l] = -1
+                        continue
+                if _step_ready(params[c], runs[l]):
+                    break
+                code = _case_end(params[c], runs[l], works[l], out[c])
+                if works[l, BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:
+                    larger = np.empty((LANES, 2 * steps.shape[1], STEP_ROWS, N_STATE))
+                    larger[:, :steps.shape[1]] = steps
+                    steps = larger
+                    _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l],
+                                fx_t_star[l], fx_time[l], fx_t_normalized[l])
+                    continue
+                status[c] = code
+                if count_bands:
+                    _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l], force_scale[c],
+                                fx_edges, force_edges, counts_t_star, counts_time_force,
+                                counts_t_normalized, counts_t_normalized_force)
+                case_of[l] = -1
+            if case_of[l] >= 0:
+                n_active += 1
+                _run_to_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
+            else:
+                lanes[LN_ATTENTION * LANES + l] = ATTEND_FINISH
+        if n_active == 0:
+            return
+        lane_step(lanes)
+        lane_advance(lanes)
+
+
 @njit(parallel=True, nogil=True, **JIT_OPTIONS)
 def integrate_batch_bands(params, grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
                           force_scale, fx_edges, force_edges, out, status, counts_t_star,
@@ -1197,70 +1755,52 @@ def integrate_batch_bands(params, grid_t_star, grid_time, time_to_t_star, grid_t
     adds its cases' counts in counts_*[b] (added to, not reset): f_x on grid_t_star, the
     force on grid_time, f_x and the force on grid_t_normalized. The block count is
     theirs. Integer counts add exactly, so their sum over blocks is the same for any
-    block or thread count. ``steps_capacity``: the opening's steps that a block's buffer
+    block or thread count. ``steps_capacity``: the opening's steps that a lane's buffer
     holds at first (STEPS_CAPACITY; doubled, and the case integrated again, for an
     opening that needs more). Releases the GIL: several Python threads may run it at once
     (each on its own arrays), with a threading layer that allows it (omp, tbb).
     """
     n = params.shape[0]
     n_blocks = counts_t_star.shape[0]
+    grids = np.empty((1, 0))
+    hists = np.empty((1, 0, N_HIST))
     for block in prange(n_blocks):
-        work = np.empty((N_WORK, N_ROW))
-        grid = np.empty(0)
-        hist = np.empty((0, N_HIST))
-        fx_t_star = np.empty(grid_t_star.shape[0])
-        fx_time = np.empty(grid_time.shape[0])
-        fx_t_normalized = np.empty(grid_t_normalized.shape[0])
-        steps = np.empty((max(steps_capacity, 1), STEP_ROWS, N_STATE))
         lo, hi = _block_bounds(n, n_blocks, block)
-        for i in range(lo, hi):
-            while True:
-                status[i] = integrate_on_grids(
-                    params[i], grid, out[i], hist, work, grid_t_star, grid_time,
-                    time_to_t_star[i], grid_t_normalized, fx_t_star, fx_time, fx_t_normalized,
-                    steps,
-                )
-                if work[BAND_CURSOR, C_KEPT] != STEPS_OVERFLOW:
-                    break
-                steps = np.empty((2 * steps.shape[0], STEP_ROWS, N_STATE))
-            _count_row(fx_t_star, 1.0, fx_edges, counts_t_star[block])
-            _count_row(fx_time, force_scale[i], force_edges, counts_time_force[block])
-            _count_row(fx_t_normalized, 1.0, fx_edges, counts_t_normalized[block])
-            _count_row(fx_t_normalized, force_scale[i], force_edges,
-                       counts_t_normalized_force[block])
+        integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid_time,
+                        time_to_t_star, grid_t_normalized, force_scale, fx_edges, force_edges,
+                        counts_t_star[block], counts_time_force[block],
+                        counts_t_normalized[block], counts_t_normalized_force[block], True,
+                        steps_capacity)
 
 
 @njit(parallel=True, **JIT_OPTIONS)
 def integrate_batch(params, out, status, n_blocks):
     """Integrate every row of ``params`` (n, N_PARAMS) in parallel over blocks of cases.
 
-    Each case is independent and computed the same way whatever the thread count or
-    block count, so the results are bit-identical for any number of threads.
+    Each case is independent and computed the same way whatever its lane, block or the
+    thread count, so the results are bit-identical for any number of threads.
     """
-    grid = np.empty(0)
-    hist = np.empty((0, N_HIST))
     n = params.shape[0]
+    grids = np.empty((1, 0))
+    hists = np.empty((1, 0, N_HIST))
+    no_axis = np.empty(0)
+    no_counts = np.zeros((0, 2), dtype=np.int64)
     for block in prange(n_blocks):
-        work = np.empty((N_WORK, N_ROW))
-        no_axis = np.empty(0)
-        steps = np.empty((0, STEP_ROWS, N_STATE))
         lo, hi = _block_bounds(n, n_blocks, block)
-        for i in range(lo, hi):
-            status[i] = integrate_on_grids(params[i], grid, out[i], hist, work, no_axis,
-                                           no_axis, 1.0, no_axis, no_axis, no_axis, no_axis,
-                                           steps)
+        integrate_cases(params, lo, hi, grids, hists, out, status, no_axis, no_axis, no_axis,
+                        no_axis, no_axis, no_axis, no_axis, no_counts, no_counts, no_counts,
+                        no_counts, False, 0)
 
 
 @njit(parallel=True, **JIT_OPTIONS)
 def integrate_batch_history(params, grids, out, status, hist, n_blocks):
-    """As :func:`integrate_batch`, and the history of case i on grids[i] into hist[i]."""
+    """As :func:`integrate_batch`, and the history of case i on grids[i] (n, m) into
+    hist[i] (n, m, N_HIST)."""
     n = params.shape[0]
+    no_axis = np.empty(0)
+    no_counts = np.zeros((0, 2), dtype=np.int64)
     for block in prange(n_blocks):
-        work = np.empty((N_WORK, N_ROW))
-        no_axis = np.empty(0)
-        steps = np.empty((0, STEP_ROWS, N_STATE))
         lo, hi = _block_bounds(n, n_blocks, block)
-        for i in range(lo, hi):
-            status[i] = integrate_on_grids(params[i], grids[i], out[i], hist[i], work,
-                                           no_axis, no_axis, 1.0, no_axis, no_axis, no_axis,
-                                           no_axis, steps)
+        integrate_cases(params, lo, hi, grids, hist, out, status, no_axis, no_axis, no_axis,
+                        no_axis, no_axis, no_axis, no_axis, no_counts, no_counts, no_counts,
+                        no_counts, False, 0)
