@@ -83,19 +83,27 @@ PHASE_HELD = 1.0
 # Rows of the scratch array of integrate(): 7 stages, 2 x 4 dense-output rows, 6 states,
 # the band cursor; N_ROW columns.
 N_WORK = 22
-# The band cursor (row BAND_CURSOR of the scratch array): the next point of each band
-# grid, the opening's steps kept, t_i* once known.
+# Row of the scratch array with the force samples of the latest accepted step, for the
+# bands: f_x at theta = 0, 1/4, 1/2, 3/4, 1 of the step (NaN in the first: the step was
+# cut at an event or the lines went slack in it, and its band values are the model's on
+# the dense output point by point).
+W_FORCES = 17
+N_FORCE_SAMPLES = 5
+# The band cursor (row BAND_CURSOR of the scratch array): the count of the case's steps
+# kept for its band values (in column C_KEPT), which are evaluated once the case has
+# ended and t_i* is known.
 BAND_CURSOR = 21
-C_T_STAR, C_TIME, C_T_NORMALIZED, C_KEPT, C_T_INFLATED = range(5)
-# The count of kept steps once the opening has had more steps than their buffer holds.
+C_KEPT = 0
+# The count of kept steps once the case has had more steps than their buffer holds.
 STEPS_OVERFLOW = -1.0
-# Rows of the kept-steps buffer of a block of integrate_batch_bands (doubled for a case
-# that needs more: about 40 steps is a typical opening).
+# Rows of the kept-steps buffer of a lane of integrate_batch_bands (doubled for a case
+# that needs more: about 45 steps is a typical case, both phases).
 STEPS_CAPACITY = 1024
-# Rows of a kept step (integrate_on_grids' buffer of the opening's steps, N_STATE
-# columns): its starting state, its 4 dense-output rows, and (t, h, t_end).
-STEP_Y, STEP_Q, STEP_TIMES = 0, 1, 5
-STEP_ROWS = 6
+# Rows of a kept step (integrate_on_grids' buffer of the case's steps, N_STATE columns):
+# its starting state and its 4 dense-output rows (kept only for a step whose force
+# samples are not all finite), (t, h, t_end, phase), and its force samples (W_FORCES).
+STEP_Y, STEP_Q, STEP_TIMES, STEP_FORCES = 0, 1, 5, 6
+STEP_ROWS = 7
 
 # Status codes (names in pipeline.model.api.STATUS_NAMES).
 ST_INFLATED = 0
@@ -167,6 +175,21 @@ DENSE_P = np.array(
 # The same as plain floats (row 2 is zero; row 1 is 1, 0, 0, 0).
 (P12, P13, P14), (P32, P33, P34), (P42, P43, P44), (P52, P53, P54), (P62, P63, P64), (
     P72, P73, P74) = (tuple(map(float, DENSE_P[s, 1:])) for s in (0, 2, 3, 4, 5, 6))
+
+# The band values of a step from its force samples at theta = 0, 1/4, 1/2, 3/4, 1: the
+# quartic through them, f(theta) = f0 + theta (a1 + theta (a2 + theta (a3 + theta a4))),
+# a_j = sum_k QUARTIC[j, k] f_k (the inverse of the nodes' Vandermonde matrix), within
+# about 1e-7 of the peak force of the model on the dense output (checked by a test),
+# four hundredths of a band bin, at a fifth of the cost of the model at every point.
+QUARTIC = np.array([
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [-25.0 / 3.0, 16.0, -12.0, 16.0 / 3.0, -1.0],
+    [70.0 / 3.0, -208.0 / 3.0, 76.0, -112.0 / 3.0, 22.0 / 3.0],
+    [-80.0 / 3.0, 96.0, -128.0, 224.0 / 3.0, -16.0],
+    [32.0 / 3.0, -128.0 / 3.0, 64.0, -128.0 / 3.0, 32.0 / 3.0],
+])
+(Q10, Q11, Q12, Q13, Q14), (Q20, Q21, Q22, Q23, Q24), (Q30, Q31, Q32, Q33, Q34), (
+    Q40, Q41, Q42, Q43, Q44) = (tuple(map(float, QUARTIC[j])) for j in range(1, 5))
 
 # Step-size controller [3]: safety factor, bounds on the change per step.
 SAFETY, FACTOR_MIN, FACTOR_MAX = 0.9, 0.2, 10.0
@@ -726,14 +749,24 @@ def _dense_component(y, q, i, theta):
     return y[i] + theta * (q[0, i] + theta * (q[1, i] + theta * (q[2, i] + theta * q[3, i])))
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values):
-    """values[j] = f_x at t* = axis[j] * scale on the dense output of the step [t, t + h]
-    for lo <= j < hi: the bits of :func:`model_rhs` at :func:`_dense_eval`'s state, in
-    loops without calls or branches, which compile to vector instructions (about three
-    times faster than a point at a time)."""
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values, forces):
+    """values[j] = f_x at t* = axis[j] * scale in the step [t, t + h] for lo <= j < hi:
+    the quartic through the step's force samples ``forces`` (see W_FORCES) where they are
+    all finite; else the bits of :func:`model_rhs` at :func:`_dense_eval`'s state. Loops
+    without calls or branches, which compile to vector instructions."""
     points = axis[lo:hi]
     out = values[lo:hi]
+    f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
+    if _samples_finite(forces):
+        a1 = Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4
+        a2 = Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4
+        a3 = Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4
+        a4 = Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4
+        for j in range(points.shape[0]):
+            theta = (points[j] * scale - t) / h
+            out[j] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
+        return
     if held:
         for j in range(points.shape[0]):
             theta = (points[j] * scale - t) / h
@@ -751,11 +784,13 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
             out[j] = force * (8.0 / 3.0) if ok else np.nan
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values):
-    """f_x at the band grid points axis[i] * scale (t*) from i_grid up to t_end, on the
-    dense output of the step [t, t + h] (phase ``held``), into values[i]; points below
-    zero are skipped (they record nothing). Returns the next grid index."""
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values,
+                  forces):
+    """f_x at the band grid points axis[i] * scale (t*) from i_grid up to t_end, in the
+    step [t, t + h] (phase ``held``, force samples ``forces``: :func:`_band_forces`),
+    into values[i]; points below zero are skipped (they record nothing). Returns the
+    next grid index."""
     n = axis.shape[0]
     while i_grid < n and axis[i_grid] * scale < 0.0:
         i_grid += 1
@@ -763,59 +798,70 @@ def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held
     while end < n and axis[end] * scale <= t_end:
         end += 1
     if end > i_grid:
-        _band_forces(axis, scale, i_grid, end, t, h, y, q, p, mu_t, inv_fr2, held, values)
+        _band_forces(axis, scale, i_grid, end, t, h, y, q, p, mu_t, inv_fr2, held, values,
+                     forces)
     return end
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _keep_step(steps, n_kept, t, h, t_end, y, q):
-    """Store an accepted step as steps[n_kept]: its starting state, its dense-output
-    coefficients and (t, h, t_end)."""
-    for i in range(N_STATE):
-        steps[n_kept, STEP_Y, i] = y[i]
-        for j in range(4):
-            steps[n_kept, STEP_Q + j, i] = q[j, i]
-    steps[n_kept, STEP_TIMES, 0] = t
-    steps[n_kept, STEP_TIMES, 1] = h
-    steps[n_kept, STEP_TIMES, 2] = t_end
+@njit(inline="always", **JIT_OPTIONS)
+def _samples_finite(forces):
+    """Whether a step's band values come from its force samples (all finite)."""
+    return (math.isfinite(forces[0]) and math.isfinite(forces[1]) and math.isfinite(forces[2])
+            and math.isfinite(forces[3]) and math.isfinite(forces[4]))
+
+
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _keep_step(cursor, steps, t, h, t_end, held, y, q, forces):
+    """Keep the accepted step [t, t + h] cut at t_end (phase ``held``) as the next row of
+    ``steps`` for the case's band values: its times and force samples, and its starting
+    state and dense output where the samples are not all finite. A full buffer sets the
+    cursor's count to STEPS_OVERFLOW (the caller integrates again with more room)."""
+    n = int(cursor[C_KEPT])
+    if n < 0:
+        return
+    if n == steps.shape[0]:
+        cursor[C_KEPT] = STEPS_OVERFLOW
+        return
+    kept = steps[n]
+    kept[STEP_TIMES, 0] = t
+    kept[STEP_TIMES, 1] = h
+    kept[STEP_TIMES, 2] = t_end
+    kept[STEP_TIMES, 3] = PHASE_HELD if held else PHASE_OPENING
+    for i in range(N_FORCE_SAMPLES):
+        kept[STEP_FORCES, i] = forces[i]
+    if not _samples_finite(forces):
+        for i in range(N_STATE):
+            kept[STEP_Y, i] = y[i]
+            for j in range(4):
+                kept[STEP_Q + j, i] = q[j, i]
+    cursor[C_KEPT] = n + 1
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_step_bands(cursor, steps, t, h, t_end, y, q, p, mu_t, inv_fr2, held, grid_t_star,
-                       grid_time, time_to_t_star, grid_t_normalized, fx_t_star, fx_time,
-                       fx_t_normalized):
-    """The band values inside the accepted step [t, t + h] cut at t_end (the grids of
-    :func:`integrate_on_grids`, from the cursor on); during the opening, with a t / t_i
-    grid, the step kept in ``steps`` instead (or, when it is full, the cursor's count of
-    kept steps set to STEPS_OVERFLOW)."""
-    cursor[C_T_STAR] = _record_force(grid_t_star, 1.0, int(cursor[C_T_STAR]), t, h, t_end, y,
-                                     q, p, mu_t, inv_fr2, held, fx_t_star)
-    cursor[C_TIME] = _record_force(grid_time, time_to_t_star, int(cursor[C_TIME]), t, h, t_end,
-                                   y, q, p, mu_t, inv_fr2, held, fx_time)
-    if held:
-        cursor[C_T_NORMALIZED] = _record_force(grid_t_normalized, cursor[C_T_INFLATED],
-                                               int(cursor[C_T_NORMALIZED]), t, h, t_end, y, q,
-                                               p, mu_t, inv_fr2, held, fx_t_normalized)
-    elif grid_t_normalized.shape[0] > 0 and cursor[C_KEPT] >= 0.0:
-        if cursor[C_KEPT] == steps.shape[0]:
-            cursor[C_KEPT] = STEPS_OVERFLOW  # the caller integrates again with more room
-        else:
-            _keep_step(steps, int(cursor[C_KEPT]), t, h, t_end, y, q)
-            cursor[C_KEPT] += 1.0
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _replay_steps(steps, n_kept, axis, scale, values, p, mu_t, inv_fr2):
-    """f_x at axis[i] * scale on the dense output of the kept steps (the opening, once
-    t_i* fixes the t / t_i grid), as the step loop would have recorded them.
-    Returns the next grid index: the first point after the last kept step."""
+def _replay_grid(steps, n_kept, axis, scale, values, p, mu_t, inv_fr2):
+    """f_x at axis[i] * scale (t*) in the kept steps, into values[i]: points below zero
+    and after the last step are left alone."""
     i_grid = 0
     for s in range(n_kept):
-        i_grid = _record_force(axis, scale, i_grid, steps[s, STEP_TIMES, 0],
-                               steps[s, STEP_TIMES, 1], steps[s, STEP_TIMES, 2],
-                               steps[s, STEP_Y], steps[s, STEP_Q:STEP_Q + 4], p, mu_t,
-                               inv_fr2, False, values)
-    return i_grid
+        kept = steps[s]
+        i_grid = _record_force(axis, scale, i_grid, kept[STEP_TIMES, 0], kept[STEP_TIMES, 1],
+                               kept[STEP_TIMES, 2], kept[STEP_Y], kept[STEP_Q:STEP_Q + 4], p,
+                               mu_t, inv_fr2, kept[STEP_TIMES, 3] == PHASE_HELD, values,
+                               kept[STEP_FORCES])
+        if i_grid == axis.shape[0]:
+            break
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _replay_bands(steps, n_kept, p, mu_t, inv_fr2, t_inflation, grid_t_star, grid_time,
+                  time_to_t_star, grid_t_normalized, fx_t_star, fx_time, fx_t_normalized):
+    """The band values of an ended case from its kept steps: on t*, on grid_time *
+    time_to_t_star, and (for a case that inflated) on t / t_i*."""
+    _replay_grid(steps, n_kept, grid_t_star, 1.0, fx_t_star, p, mu_t, inv_fr2)
+    _replay_grid(steps, n_kept, grid_time, time_to_t_star, fx_time, p, mu_t, inv_fr2)
+    if math.isfinite(t_inflation):
+        _replay_grid(steps, n_kept, grid_t_normalized, t_inflation, fx_t_normalized, p, mu_t,
+                     inv_fr2)
 
 
 # ---------------------------------------------------------------------------------------
@@ -856,13 +902,15 @@ LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_MU_T, LN_INV_FR2, LN_RTOL, LN_ATOL 
 # The case's run between steps (the RS_* entries that an ordinary step changes) and its
 # limits, for lane_advance; LN_FAST 1.0 where lane_advance may take the case's ordinary
 # steps (in a batch; a case integrated on its own takes every step on the scalar side,
-# which gives the same bits).
+# which gives the same bits). LN_FX_START, LN_FX_Q1, LN_FX_Q3: f_x at theta = 0, 1/4 and
+# 3/4 of the step, with LN_FX_MID and LN_FX_NEW the force samples of a case recording
+# bands (lane_quarter_forces).
 (
     LN_T, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T, LN_BEST_F,
     LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE, LN_T_STOP, LN_MAX_STEPS,
-    LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION,
-) = range(LN_H + 16, LN_H + 35)
-LN_Y_PREV = LN_H + 35          # the previous step's start and dense output (the peak
+    LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION, LN_FX_START, LN_FX_Q1, LN_FX_Q3,
+) = range(LN_H + 16, LN_H + 38)
+LN_Y_PREV = LN_H + 38          # the previous step's start and dense output (the peak
 LN_Q_PREV = LN_Y_PREV + N_STATE  # search brackets across two steps)
 N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
 # What a lane needs of the scalar side after lane_advance (row LN_ATTENTION): nothing
@@ -1034,6 +1082,48 @@ def lane_step(lanes):
         lanes[LN_FX_MID * LANES + l] = fx if ok else -np.inf
 
 
+@njit(inline="always", **JIT_OPTIONS)
+def _dense_at(lanes, l, i, theta):
+    """Component i of lane l's dense output at theta (the arithmetic of _dense_eval)."""
+    return lanes[(LN_Y + i) * LANES + l] + theta * (
+        lanes[(LN_Q + i) * LANES + l] + theta * (
+            lanes[(LN_Q + N_STATE + i) * LANES + l] + theta * (
+                lanes[(LN_Q + 2 * N_STATE + i) * LANES + l]
+                + theta * lanes[(LN_Q + 3 * N_STATE + i) * LANES + l])))
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _lane_force_at(lanes, l, theta):
+    """f_x of lane l on its dense output at theta, NaN off the geometry."""
+    uf = _dense_at(lanes, l, Y_UF, theta)
+    r = _dense_at(lanes, l, Y_R, theta)
+    w = _dense_at(lanes, l, Y_W, theta)
+    gam = _dense_at(lanes, l, Y_GAMMA, theta)
+    _, _, _, fx, ok = _lane_model(lanes, l, uf, r, w, gam)
+    return fx if ok else np.nan
+
+
+@njit(**STEP_JIT_OPTIONS)
+def lane_quarter_forces(lanes):
+    """After :func:`lane_step`, the force samples of every lane's step for its band
+    values (W_FORCES): f_x at its start (the latest peak-search sample, the model at the
+    step's starting state) and, on the dense output, at theta = 1/4 and 3/4."""
+    for l in range(LANES):
+        lanes[LN_FX_START * LANES + l] = lanes[LN_F1 * LANES + l]
+        lanes[LN_FX_Q1 * LANES + l] = _lane_force_at(lanes, l, 0.25)
+        lanes[LN_FX_Q3 * LANES + l] = _lane_force_at(lanes, l, 0.75)
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _lane_force_samples(lanes, l, forces):
+    """The force samples of lane l's step (lane_quarter_forces) into ``forces``."""
+    forces[0] = lanes[LN_FX_START * LANES + l]
+    forces[1] = lanes[LN_FX_Q1 * LANES + l]
+    forces[2] = lanes[LN_FX_MID * LANES + l]
+    forces[3] = lanes[LN_FX_Q3 * LANES + l]
+    forces[4] = lanes[LN_FX_NEW * LANES + l]
+
+
 @njit(**STEP_JIT_OPTIONS)
 def _run_to_lane(lanes, l, p, run, work, fast):
     """Lane l takes the case's state, first stage, previous step, run, coefficients and
@@ -1190,18 +1280,31 @@ def _unload_lane(lanes, l, work):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_lane_step(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time,
-                      time_to_t_star, grid_t_normalized, fx_t_star, fx_time, fx_t_normalized,
-                      steps):
-    """The history and band values inside the ordinary step that lane_advance just took
-    in lane l (from the lane's previous-step rows; the scratch rows of the previous step,
-    work[20] and work[11:15], serve as its copy until the lane hands its run back)."""
+def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists, grid_t_star,
+                      grid_time, grid_t_normalized, steps):
+    """The history inside the ordinary step that lane_advance just took in lane l (case
+    c, history row g), and the step kept for the band values (from the lane's
+    previous-step rows; the scratch rows of the previous step, work[20] and work[11:15],
+    serve as its copy until the lane hands its run back).
+
+    Takes the batch's arrays whole and slices them here, without reference counting:
+    views made at every step in the caller, which counts references, cost as much as
+    the step itself."""
+    p = params[c]
+    run = runs[l]
+    work = works[l]
+    grid = grids[g]
     y = work[20]
     q = work[11:15]
-    for i in range(N_STATE):
-        y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
-        for j in range(4):
-            q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+    forces = work[W_FORCES]
+    bands = grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0
+    if bands:
+        _lane_force_samples(lanes, l, forces)
+    if grid.shape[0] > 0 or (bands and not _samples_finite(forces)):
+        for i in range(N_STATE):
+            y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
+            for j in range(4):
+                q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
     t = lanes[LN_T_PREV * LANES + l]
     h = lanes[LN_H_PREV * LANES + l]
     t_end = lanes[LN_T * LANES + l]
@@ -1209,13 +1312,11 @@ def _record_lane_step(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time
     inv_fr2 = run[RS_INV_FR2]
     if grid.shape[0] > 0:
         i_grid, n_eval = _record_history(grid, int(run[RS_I_GRID]), t, h, t_end, y, q, p, mu_t,
-                                         inv_fr2, hist, work[18], work[19])
+                                         inv_fr2, hists[g], work[18], work[19])
         run[RS_I_GRID] = i_grid
         lanes[LN_N_RHS * LANES + l] += n_eval
-    if grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0:
-        _record_step_bands(work[BAND_CURSOR], steps, t, h, t_end, y, q, p, mu_t, inv_fr2,
-                           run[RS_HELD] == 1.0, grid_t_star, grid_time, time_to_t_star,
-                           grid_t_normalized, fx_t_star, fx_time, fx_t_normalized)
+    if bands:
+        _keep_step(work[BAND_CURSOR], steps[l], t, h, t_end, run[RS_HELD] == 1.0, y, q, forces)
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1415,6 +1516,10 @@ def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, tim
     run[RS_I_GRID] = i_grid
     n_rhs += n_eval
     fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
+    forces = work[W_FORCES]
+    _lane_force_samples(lanes, l, forces)
+    if theta_end != 1.0 or status != ST_RUNNING:
+        forces[0] = np.nan  # an event or slack lines in the step: the model point by point
     (run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T], run[RS_BEST_F],
      n_eval) = _track_peak(run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T],
                            run[RS_BEST_F], theta_end, fx_new, fx_mid, t, h, y, q,
@@ -1422,9 +1527,7 @@ def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, tim
                            inv_fr2, y_tmp, d_tmp)
     n_rhs += n_eval
     if grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0:
-        _record_step_bands(work[BAND_CURSOR], steps, t, h, t_end, y, q, p, mu_t, inv_fr2, held,
-                           grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
-                           fx_t_star, fx_time, fx_t_normalized)
+        _keep_step(work[BAND_CURSOR], steps, t, h, t_end, held, y, q, forces)
     run[RS_N_RHS] += n_rhs
 
     # Advance.
@@ -1442,12 +1545,6 @@ def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, tim
         out[O_FX_AT_INFLATION] = run[RS_F1]
         out[O_X_AT_INFLATION] = y[Y_XF]
         out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
-        cursor = work[BAND_CURSOR]
-        if grid_t_normalized.shape[0] > 0 and cursor[C_KEPT] >= 0.0:
-            cursor[C_T_INFLATED] = t_end
-            cursor[C_T_NORMALIZED] = _replay_steps(steps, int(cursor[C_KEPT]),
-                                                   grid_t_normalized, t_end, fx_t_normalized,
-                                                   p, mu_t, inv_fr2)
         if p[P_MODE] == MODE_CONTINUED:
             _start_held_phase(p, run, work)
             return
@@ -1522,16 +1619,19 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
         time_to_t_star in t*; f_x there into fx_time[b].
     grid_t_normalized : float64[c], ascending band grid of t / t_i*; f_x at
         grid_t_normalized[i] * t_i* into fx_t_normalized[c] (only for a case that
-        inflates: the opening's steps are kept in ``steps`` until t_i* is known, then
-        evaluated; the held phase's as they come).
-    steps : float64[k, STEP_ROWS, N_STATE], buffer of the opening's steps (unused
-        without a t / t_i grid). An opening of more than k steps leaves
-        work[BAND_CURSOR, C_KEPT] = STEPS_OVERFLOW and its t / t_i values NaN: the caller
-        integrates the case again with a larger buffer (the results are the same).
+        inflates).
+    steps : float64[k, STEP_ROWS, N_STATE], buffer of the case's steps, kept for the
+        band values, which are evaluated once the case has ended (unused without band
+        grids). A case of more than k steps leaves work[BAND_CURSOR, C_KEPT] =
+        STEPS_OVERFLOW and its band values NaN: the caller integrates the case again
+        with a larger buffer (the results are the same).
 
     Band values are NaN where the case had ended; their evaluations are not counted in
-    O_N_RHS, so that the results do not depend on the band grids. Every band value is
-    the dense output of the step that holds its point, as ``hist`` is.
+    O_N_RHS, so that the results do not depend on the band grids. A band value is the
+    quartic through the force samples of the step that holds its point (f_x at theta =
+    0, 1/4, 1/2, 3/4, 1 on its dense output: within about 1e-7 of the peak of the model
+    point by point), or the model on the dense output in a step cut at an event or
+    where the lines go slack.
 
     Returns the status code (ST_*) of the opening.
 
@@ -1563,12 +1663,20 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
     if done:
         return status
     lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
+    bands = grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0
     while _step_ready(p, run):
         _run_to_lane(lanes, 0, p, run, work, False)
         lane_step(lanes)
+        if bands:
+            lane_quarter_forces(lanes)
         _step_finish(lanes, 0, p, run, work, grid, hist, grid_t_star, grid_time, time_to_t_star,
                      grid_t_normalized, fx_t_star, fx_time, fx_t_normalized, steps, out)
-    return _case_end(p, run, work, out)
+    status = _case_end(p, run, work, out)
+    if bands and work[BAND_CURSOR, C_KEPT] >= 0.0:
+        _replay_bands(steps, int(work[BAND_CURSOR, C_KEPT]), p, run[RS_MU_T], run[RS_INV_FR2],
+                      out[O_T_INFLATION], grid_t_star, grid_time, time_to_t_star,
+                      grid_t_normalized, fx_t_star, fx_time, fx_t_normalized)
+    return status
 
 
 
@@ -1673,11 +1781,8 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
             attention = lanes[LN_ATTENTION * LANES + l]
             g = c if own_grids else 0
             if c >= 0 and records and lanes[LN_OK * LANES + l] == LANE_ORDINARY:
-                _record_lane_step(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
-                                  grid_t_star, grid_time,
-                                  time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
-                                  grid_t_normalized, fx_t_star[l], fx_time[l],
-                                  fx_t_normalized[l], steps[l])
+                _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists,
+                                  grid_t_star, grid_time, grid_t_normalized, steps)
             if c >= 0 and attention == ATTEND_NONE:
                 n_active += 1  # lane_advance took the step and the next one is ready
                 continue
@@ -1725,6 +1830,10 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
                     continue
                 status[c] = code
                 if count_bands:
+                    _replay_bands(steps[l], int(works[l, BAND_CURSOR, C_KEPT]), params[c],
+                                  runs[l, RS_MU_T], runs[l, RS_INV_FR2], out[c, O_T_INFLATION],
+                                  grid_t_star, grid_time, time_to_t_star[c], grid_t_normalized,
+                                  fx_t_star[l], fx_time[l], fx_t_normalized[l])
                     _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l], force_scale[c],
                                 fx_edges, force_edges, counts_t_star, counts_time_force,
                                 counts_t_normalized, counts_t_normalized_force)
@@ -1737,6 +1846,8 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
         if n_active == 0:
             return
         lane_step(lanes)
+        if count_bands:
+            lane_quarter_forces(lanes)
         lane_advance(lanes)
 
 
