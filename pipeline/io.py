@@ -122,7 +122,7 @@ def schema_with_units(
 
 def write_parquet(
     path: str | os.PathLike,
-    frame: pd.DataFrame,
+    frame: pd.DataFrame | pa.Table,
     units: Mapping[str, str] | None = None,
     metadata: Mapping[str, Any] | None = None,
     unit_columns: Mapping[str, str] | None = None,
@@ -132,10 +132,10 @@ def write_parquet(
     Parameters
     ----------
     path : path of the Parquet file.
-    frame : the table; its index is not written.
+    frame : the table (a DataFrame, whose index is not written, or an Arrow table).
     units, metadata, unit_columns : see :func:`schema_with_units`.
     """
-    table = pa.Table.from_pandas(frame, preserve_index=False)
+    table = frame if isinstance(frame, pa.Table) else pa.Table.from_pandas(frame, preserve_index=False)
     table = table.cast(schema_with_units(table.schema, units, metadata, unit_columns))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp, use_dictionary=dictionary_columns(table.schema))

@@ -59,7 +59,9 @@ __all__ = [
     "new_band_counts",
     "numerics",
     "parameter_matrix",
+    "result_columns",
     "run_kernel",
+    "run_kernel_bands",
 ]
 
 #: Status of a case, by the kernel's code (meanings in :data:`STATUS_MEANINGS`).
@@ -310,36 +312,40 @@ def numerics(settings: Mapping[str, float | str]) -> dict[str, float | str]:
     return {name: settings.get(name, default) for name, default in NUMERICS_DEFAULTS.items()}
 
 
-def batch_parameters(cases: pd.DataFrame, **settings: float | str) -> np.ndarray:
+def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
+                     **settings: float | str) -> np.ndarray:
     """The kernel's parameter matrix (n, N_PARAMS) for the rows of ``cases``.
 
-    Columns named as :data:`INPUT_DEFAULTS` are read; missing optional ones take their
-    defaults. ``settings`` are those of :data:`NUMERICS_DEFAULTS` (defaults where
-    absent); columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them row by row
-    when present. Raises KeyError for a missing required column, TypeError for an unknown
-    setting.
+    ``cases`` is a DataFrame or a mapping of column names to arrays of one value per
+    case. Columns named as :data:`INPUT_DEFAULTS` are read; missing optional ones take
+    their defaults. ``settings`` are those of :data:`NUMERICS_DEFAULTS` (defaults where
+    absent); columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them row by
+    row when present. Raises KeyError for a missing required column, TypeError for an
+    unknown setting.
     """
     unknown = sorted(set(settings) - set(NUMERICS_DEFAULTS))
     if unknown:
         raise TypeError(f"inflate_batch: unknown setting(s) {', '.join(unknown)}")
-    columns = {name: cases[name].to_numpy(dtype=float)
-               for name in (*INPUT_DEFAULTS, *ROW_NUMERICS) if name in cases.columns}
+    columns = {name: np.asarray(cases[name], dtype=float)
+               for name in (*INPUT_DEFAULTS, *ROW_NUMERICS) if name in cases}
     try:
         inputs = complete_inputs(columns)
     except KeyError as exc:
         raise KeyError(f"inflate_batch: {exc.args[0]} (a column of cases)") from None
     values = inputs | numerics(settings) | {k: v for k, v in columns.items() if k in ROW_NUMERICS}
-    return parameter_matrix(values, len(cases))
+    return parameter_matrix(values, len(columns["k_t"]))
 
 
-def _results_frame(out: np.ndarray, status: np.ndarray, index: pd.Index) -> pd.DataFrame:
-    frame = pd.DataFrame(out, columns=list(RESULT_COLUMNS), index=index)
-    for name in COUNT_COLUMNS:
-        frame[name] = frame[name].astype(np.int64)
-    frame["continued_status"] = continued_status_names(out[:, CONTINUED_COLUMN])
+def result_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
+    """The kernel's results (n, N_OUT) and status codes (n,) as named columns: ``status``
+    and the columns of :data:`RESULT_COLUMNS` (counts as int64, the statuses as text)."""
+    by_column = np.ascontiguousarray(np.asarray(out, dtype=float).T)
     names = np.array([STATUS_NAMES[c] for c in sorted(STATUS_NAMES)], dtype=object)
-    frame.insert(0, "status", names[status])
-    return frame
+    columns = {"status": names[status], **dict(zip(RESULT_COLUMNS, by_column, strict=True))}
+    for name in COUNT_COLUMNS:
+        columns[name] = columns[name].astype(np.int64)
+    columns["continued_status"] = continued_status_names(by_column[CONTINUED_COLUMN])
+    return columns
 
 
 def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
@@ -362,7 +368,7 @@ def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     the numbers do not depend on it.
     """
     out, status = run_kernel(batch_parameters(cases, **settings))
-    return _results_frame(out, status, cases.index)
+    return pd.DataFrame(result_columns(out, status), index=cases.index)
 
 
 def run_kernel(params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -385,18 +391,10 @@ def new_band_counts(n_grid: int, n_edges: int) -> np.ndarray:
     return np.zeros((numba.get_num_threads(), n_grid, n_edges + 2), dtype=np.int64)
 
 
-def inflate_batch_bands(
-    cases: pd.DataFrame,
-    grid_t_star: np.ndarray,
-    grid_time: np.ndarray,
-    time_to_t_star: np.ndarray,
-    grid_t_normalized: np.ndarray,
-    force_scale: np.ndarray,
-    fx_edges: np.ndarray,
-    force_edges: np.ndarray,
-    counts: Sequence[np.ndarray],
-    **settings: float | str,
-) -> pd.DataFrame:
+def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time: np.ndarray,
+                        time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
+                        force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
+                        counts: Sequence[np.ndarray], **settings: float | str) -> pd.DataFrame:
     """:func:`inflate_batch`, and the histograms of every case's force on band grids,
     from one integration per case (dense output at the grid points).
 
@@ -420,7 +418,20 @@ def inflate_batch_bands(
     -------
     The results DataFrame of :func:`inflate_batch`, bit-identical to it.
     """
-    params = batch_parameters(cases, **settings)
+    out, status = run_kernel_bands(batch_parameters(cases, **settings), grid_t_star, grid_time,
+                                   time_to_t_star, grid_t_normalized, force_scale, fx_edges,
+                                   force_edges, counts)
+    return pd.DataFrame(result_columns(out, status), index=cases.index)
+
+
+def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.ndarray,
+                     time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
+                     force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
+                     counts: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The band kernel of :func:`inflate_batch_bands` (whose arguments these are) on a
+    parameter matrix (:func:`batch_parameters`); returns (results, status codes) as
+    :func:`run_kernel`."""
+    params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
     out = np.empty((n, _k.N_OUT))
     status = np.empty(n, dtype=np.int64)
@@ -438,7 +449,7 @@ def inflate_batch_bands(
             params, axes[0], axes[1], np.ascontiguousarray(time_to_t_star, dtype=float),
             axes[2], np.ascontiguousarray(force_scale, dtype=float), edges[0], edges[1], out,
             status, *counts, _k.STEPS_CAPACITY)
-    return _results_frame(out, status, cases.index)
+    return out, status
 
 
 def block_count(n_cases: int) -> int:
@@ -485,4 +496,4 @@ def inflate_batch_history(
     hist = np.empty((n, grids.shape[1], _k.N_HIST))
     if n:
         _k.integrate_batch_history(params, grids, out, status, hist, block_count(n))
-    return _results_frame(out, status, cases.index), hist
+    return pd.DataFrame(result_columns(out, status), index=cases.index), hist

@@ -18,17 +18,18 @@ merged bands are the same for any chunking, thread count or engine.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from pipeline.errors import InputError
 from pipeline.model import api as model_api
 from pipeline.model.inputs import DEFAULT_MODE, DEFAULT_POST_INFLATION
-from pipeline.montecarlo.evaluate import case_results, model_frame, simulate_cases
-from pipeline.montecarlo.store import case_count, read_case_range
+from pipeline.montecarlo.evaluate import Columns, case_result_columns, model_columns, simulate_case_columns
+from pipeline.montecarlo.store import case_count, read_case_columns
 from pipeline.physics.dimensional import force_scale
 from pipeline.stats.quantile_bands import QuantileBands
 
@@ -36,6 +37,9 @@ from pipeline.stats.quantile_bands import QuantileBands
 BAND_PAIRS = [("t_star", "f_x"), ("time_s", "force_N"), ("t_normalized", "f_x"),
               ("t_normalized", "force_N")]
 PILOT_CASES = 2000
+#: The fields of each band in a bands part (:func:`band_part`); the simulation's plan
+#: names them, so that parts stored otherwise are computed again, not merged.
+BAND_PART_FIELDS = ("edges", "slots", "n_cases")
 
 
 @dataclass(frozen=True)
@@ -84,14 +88,14 @@ def band_grids_from_pilot(cases_path: str | os.PathLike, band_points: int,
     beyond them are counted as overflow in the bands.
     """
     n = min(case_count(cases_path), PILOT_CASES)
-    pilot = simulate_cases(read_case_range(cases_path, 0, n), mode, post_inflation)
+    pilot = simulate_case_columns(read_case_columns(cases_path, np.arange(n)), mode, post_inflation)
     ok = pilot["status"] == "inflated"
     if not ok.any():
         return BandGrids(1.0, 1.0, 1.0, 1.0, band_points, band_points_normalized, band_bins,
                          mode, post_inflation)
 
     def top(name):
-        values = pilot.loc[ok, name].to_numpy(dtype=float)
+        values = pilot[name][ok].astype(float)
         finite = values[np.isfinite(values)]
         return float(finite.max()) if finite.size and finite.max() > 0 else 1.0
 
@@ -104,9 +108,9 @@ def band_grids_from_pilot(cases_path: str | os.PathLike, band_points: int,
     )
 
 
-def time_to_t_star(cases: pd.DataFrame) -> np.ndarray:
+def time_to_t_star(cases: Columns) -> np.ndarray:
     """t* per second of every case, V0 / R_p [1/s] (NaN for a dimensionless case)."""
-    return cases["velocity_m_s"].to_numpy(dtype=float) / cases["rp_m"].to_numpy(dtype=float)
+    return np.asarray(cases["velocity_m_s"], dtype=float) / np.asarray(cases["rp_m"], dtype=float)
 
 
 def new_chunk_counts(grids: BandGrids) -> list[np.ndarray]:
@@ -120,19 +124,41 @@ def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
                         counts: list[np.ndarray]) -> pd.DataFrame:
     """The results of ``cases`` (:func:`pipeline.montecarlo.evaluate.simulate_cases`'s),
     and their force histories on the band grids added to ``counts``
-    (:func:`new_chunk_counts`), from one integration per case in the grids' mode.
+    (:func:`new_chunk_counts`), from one integration per case in the grids' mode
+    (:func:`simulate_columns_with_bands`)."""
+    return pd.DataFrame(simulate_columns_with_bands(cases, grids, counts))
+
+
+def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[np.ndarray],
+                                block_size: int | None = None,
+                                on_cases: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+    """:func:`simulate_with_bands` on a table of cases, its results as one array per
+    column; the cases run in blocks of ``block_size`` (all at once when None),
+    ``on_cases(n)`` called after each (the numbers do not depend on the blocks).
 
     The bands take the model's force: f_x, and f_x q0 S_p [N] (without the model-form
     factors, which apply to the scalar loads only). On the time axis [s] a case's t* is
     t V0 / R_p; on t / t_i, t is in units of the case's own t_i*, so that a case that
     does not inflate has no value there.
     """
-    frame = model_frame(cases).reset_index(drop=True)
-    results = model_api.inflate_batch_bands(
-        frame, grids.axis("t_star"), grids.axis("time_s"), time_to_t_star(cases),
-        grids.axis("t_normalized"), force_scale(cases), grids.edges("f_x"),
-        grids.edges("force_N"), counts, mode=grids.mode, post_inflation=grids.post_inflation)
-    return case_results(cases, results)
+    params = model_api.batch_parameters(model_columns(cases), mode=grids.mode,
+                                        post_inflation=grids.post_inflation)
+    n = params.shape[0]
+    t_star, time_s, t_normalized = (grids.axis(a) for a in ("t_star", "time_s", "t_normalized"))
+    fx_edges, force_edges = grids.edges("f_x"), grids.edges("force_N")
+    to_t_star, scale = time_to_t_star(cases), force_scale(cases)
+    step = block_size or max(n, 1)
+    outs, statuses = [], []
+    for lo in range(0, max(n, 1), step):
+        hi = min(lo + step, n)
+        out, status = model_api.run_kernel_bands(
+            params[lo:hi], t_star, time_s, to_t_star[lo:hi], t_normalized, scale[lo:hi],
+            fx_edges, force_edges, counts)
+        outs.append(out)
+        statuses.append(status)
+        if on_cases is not None:
+            on_cases(hi - lo)
+    return case_result_columns(cases, np.concatenate(outs), np.concatenate(statuses))
 
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],
@@ -144,18 +170,25 @@ def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],
             for (axis, qty), blocks in zip(BAND_PAIRS, counts, strict=True)}
 
 
-def band_arrays(bands: Mapping[str, QuantileBands]) -> dict[str, np.ndarray]:
-    """The accumulators as flat named arrays ("<axis>/<quantity>/<field>"), as a bands
-    part stores them."""
-    arrays = {}
-    for key, acc in bands.items():
-        for name, value in acc.to_arrays().items():
-            arrays[f"{key}/{name}"] = value
-    return arrays
+def band_part(grids: BandGrids, counts: list[np.ndarray], n_cases: int) -> dict[str, np.ndarray]:
+    """A chunk's bands as a bands part stores them: per band "<axis>/<quantity>" of
+    :data:`BAND_PAIRS`, its bin ``edges``, its histograms summed over the blocks
+    (``slots``, per grid point [underflow, bins, overflow, NaN], the layout of
+    :meth:`pipeline.stats.QuantileBands.from_counts`) and ``n_cases``. The slots take the
+    smallest unsigned type that holds them (uint16 for a chunk of 10,000 cases, a
+    quarter of int64's bytes to write and to read back)."""
+    part = {}
+    for (axis, qty), blocks in zip(BAND_PAIRS, counts, strict=True):
+        slots = blocks.sum(axis=0)
+        part[f"{axis}/{qty}/edges"] = grids.edges(qty)
+        part[f"{axis}/{qty}/slots"] = slots.astype(np.min_scalar_type(int(slots.max(initial=0))))
+        part[f"{axis}/{qty}/n_cases"] = np.asarray(n_cases, dtype=np.int64)
+    return part
 
 
 def merged_bands(bands_dir: str | os.PathLike) -> dict[str, QuantileBands]:
-    """The force-history accumulators of every chunk, merged (exact, order independent)."""
+    """The force-history accumulators of every chunk (parts of :func:`band_part`),
+    merged (exact, order independent)."""
     merged: dict[str, QuantileBands] = {}
     for part in sorted(Path(bands_dir).glob("part-*.npz")):
         with np.load(part) as data:
@@ -164,6 +197,9 @@ def merged_bands(bands_dir: str | os.PathLike) -> dict[str, QuantileBands]:
                 key, field = name.rsplit("/", 1)
                 grouped.setdefault(key, {})[field] = data[name]
         for key, arrays in grouped.items():
-            acc = QuantileBands.from_arrays(arrays)
+            if set(arrays) != set(BAND_PART_FIELDS):
+                raise InputError(f"{part}: {key}: expected the fields {', '.join(BAND_PART_FIELDS)}, "
+                                 f"got {', '.join(sorted(arrays))} (rerun simulate)")
+            acc = QuantileBands.from_counts(arrays["edges"], arrays["slots"], int(arrays["n_cases"]))
             merged[key] = acc if key not in merged else merged[key].merge(acc)
     return merged

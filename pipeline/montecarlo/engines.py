@@ -10,22 +10,22 @@ from __future__ import annotations
 import os
 import socket
 import sys
+from collections import Counter
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
+import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.montecarlo.bands import (
     BandGrids,
-    band_arrays,
-    bands_from_counts,
+    band_part,
     new_chunk_counts,
-    simulate_with_bands,
+    simulate_columns_with_bands,
 )
-from pipeline.montecarlo.store import read_case_range, write_chunk
+from pipeline.montecarlo.store import read_case_columns, write_chunk
 
 #: A chunk's task: (cases path, output folder, index, start, stop, band grid settings).
 ChunkTask = tuple[str, str, int, int, int, dict[str, Any]]
@@ -59,19 +59,12 @@ def run_chunk(cases_path: str, out_dir: str, index: int, start: int, stop: int,
         import numba
 
         numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
-    cases = read_case_range(cases_path, start, stop)
+    cases = read_case_columns(cases_path, np.arange(start, stop))
     grid_settings = BandGrids(**grids)
     counts = new_chunk_counts(grid_settings)
-    pieces = []
-    for lo in range(0, len(cases), PROGRESS_BLOCK):
-        block = cases.iloc[lo:lo + PROGRESS_BLOCK].reset_index(drop=True)
-        pieces.append(simulate_with_bands(block, grid_settings, counts))
-        if on_cases is not None:
-            on_cases(len(block))
-    results = pieces[0] if len(pieces) == 1 else pd.concat(pieces, ignore_index=True)
-    bands = bands_from_counts(grid_settings, counts, len(cases))
-    write_chunk(out_dir, index, results, band_arrays(bands))
-    return results["status"].value_counts().to_dict()
+    results = simulate_columns_with_bands(cases, grid_settings, counts, PROGRESS_BLOCK, on_cases)
+    write_chunk(out_dir, index, results, band_part(grid_settings, counts, stop - start))
+    return dict(Counter(results["status"].tolist()))
 
 
 class Progress:

@@ -1,7 +1,9 @@
-"""The model on a frame of cases: its inputs picked from the case columns, its results
-with case_id and their dimensional forms."""
+"""The model on a table of cases (a DataFrame, or one array per column): its inputs picked
+from the case columns, its results with case_id and their dimensional forms."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -13,13 +15,24 @@ from pipeline.model.inputs import (
     MODEL_INPUTS,
     NUMERICS_INPUTS,
 )
-from pipeline.physics.dimensional import dimensional_results
-from pipeline.physics.model_form import apply_model_form
+from pipeline.physics.dimensional import dimensional_columns
+from pipeline.physics.model_form import MODEL_FORM_INPUTS, apply_model_form
+
+#: A table of cases or results: a DataFrame, or column name -> one array of values per row.
+Columns = pd.DataFrame | Mapping[str, np.ndarray]
+
+#: The results that the model-form factors scale.
+MODEL_FORM_LOADS = ("peak_force_N", "inflation_time_s")
 
 
 def model_frame(cases: pd.DataFrame) -> pd.DataFrame:
     """The columns of ``cases`` that the model reads (its inputs and numerics)."""
     return cases[[c for c in [*MODEL_INPUTS, *NUMERICS_INPUTS] if c in cases.columns]]
+
+
+def model_columns(cases: Columns) -> dict[str, np.ndarray]:
+    """The columns of ``cases`` that the model reads (:func:`model_frame`), as arrays."""
+    return {c: np.asarray(cases[c]) for c in [*MODEL_INPUTS, *NUMERICS_INPUTS] if c in cases}
 
 
 def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,
@@ -28,14 +41,29 @@ def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,
     (columns as read by :func:`pipeline.montecarlo.store.read_case_rows`), in the model's
     ``mode`` ("paper" or "continued", :data:`pipeline.model.inputs.MODES`) with the held
     phase ``post_inflation`` t_i* long [-] in the continued mode."""
-    results = model_api.inflate_batch(model_frame(cases).reset_index(drop=True), mode=mode,
-                                      post_inflation=post_inflation)
-    return case_results(cases, results)
+    return pd.DataFrame(simulate_case_columns(cases, mode, post_inflation))
 
 
-def case_results(cases: pd.DataFrame, results: pd.DataFrame) -> pd.DataFrame:
-    """The model's results of ``cases`` (row by row) with case_id first, their dimensional
-    forms and the model-form factors applied to the loads."""
-    results.insert(0, "case_id", cases["case_id"].to_numpy(dtype=np.int64))
-    cases = cases.reset_index(drop=True)
-    return apply_model_form(dimensional_results(results, cases), cases)
+def simulate_case_columns(cases: Columns, mode: str = DEFAULT_MODE,
+                          post_inflation: float = DEFAULT_POST_INFLATION) -> dict[str, np.ndarray]:
+    """:func:`simulate_cases` on a table of cases, its results as one array per column."""
+    params = model_api.batch_parameters(model_columns(cases), mode=mode,
+                                        post_inflation=post_inflation)
+    return case_result_columns(cases, *model_api.run_kernel(params))
+
+
+def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
+    """The results of ``cases`` from the kernel's results and status codes (row by row,
+    :func:`pipeline.model.api.run_kernel`), one array per column: case_id, status, the
+    model's results, their dimensional forms and the model-form factors applied to the
+    loads (:func:`pipeline.physics.model_form.apply_model_form`)."""
+    columns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
+               **model_api.result_columns(out, status)}
+    columns.update(dimensional_columns(columns, cases))
+    index = pd.RangeIndex(len(columns["case_id"]))
+    loads = pd.DataFrame({name: columns[name] for name in MODEL_FORM_LOADS}, index=index)
+    factors = pd.DataFrame({name: np.asarray(cases[name], dtype=float)
+                            for name in MODEL_FORM_INPUTS if name in cases}, index=index)
+    for name, values in apply_model_form(loads, factors).items():
+        columns[name] = values.to_numpy()
+    return columns

@@ -20,8 +20,8 @@ from pipeline.model.inputs import (
     HISTORY_COLUMNS,
     PAPER_X0,
 )
-from pipeline.montecarlo.evaluate import model_frame
-from pipeline.montecarlo.store import read_case_rows
+from pipeline.montecarlo.evaluate import model_columns
+from pipeline.montecarlo.store import read_case_columns
 from pipeline.physics.dimensional import force_scale
 
 #: Columns of histories.parquet, with units.
@@ -87,25 +87,24 @@ def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
     columns = list(HISTORY_UNITS)
     if len(case_ids) == 0:
         return pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
-    cases = read_case_rows(cases_path, case_ids)
+    cases = read_case_columns(cases_path, case_ids)
     end = 1.0 + post_inflation if mode == "continued" else 1.0
     results, hist = model_api.inflate_batch_history(
-        model_frame(cases).reset_index(drop=True), np.linspace(0.0, end, n_points),
+        pd.DataFrame(model_columns(cases)), np.linspace(0.0, end, n_points),
         normalized=True, mode=mode, post_inflation=post_inflation)
-    rows = []
-    scale = force_scale(cases)
-    for i, case_id in enumerate(case_ids):
-        h = pd.DataFrame(hist[i], columns=HISTORY_COLUMNS)
-        h = h[np.isfinite(h["t"].to_numpy())]
-        rp = float(cases["rp_m"].iloc[i])
-        v0 = float(cases["velocity_m_s"].iloc[i])
-        h.insert(0, "selection", selection[i])
-        h.insert(0, "case_id", np.int64(case_id))
-        h["time_s"] = h["t"] * rp / v0
-        h["t_normalized"] = h["t"] / results["t_inflation"].iloc[i]
-        h["force_N"] = h["f_x"] * scale[i]
-        h["x0"] = float(cases["x0"].iloc[i]) if "x0" in cases else PAPER_X0
-        h["rp_m"] = rp
-        h["velocity_m_s"] = v0
-        rows.append(h)
-    return pd.concat(rows, ignore_index=True)[columns]
+    case_of_row, point = np.nonzero(np.isfinite(hist[:, :, HISTORY_COLUMNS.index("t")]))
+    rows = hist[case_of_row, point]
+    table = {name: rows[:, j] for j, name in enumerate(HISTORY_COLUMNS)}
+    t = table["t"]
+    rp = np.asarray(cases["rp_m"], dtype=float)[case_of_row]
+    v0 = np.asarray(cases["velocity_m_s"], dtype=float)[case_of_row]
+    x0 = np.asarray(cases["x0"], dtype=float) if "x0" in cases else np.full(len(case_ids), PAPER_X0)
+    table.update({
+        "case_id": np.asarray(case_ids, dtype=np.int64)[case_of_row],
+        "selection": np.asarray(selection, dtype=object)[case_of_row],
+        "time_s": t * rp / v0,
+        "t_normalized": t / results["t_inflation"].to_numpy()[case_of_row],
+        "force_N": table["f_x"] * force_scale(cases)[case_of_row],
+        "x0": x0[case_of_row], "rp_m": rp, "velocity_m_s": v0,
+    })
+    return pd.DataFrame({name: table[name] for name in columns})

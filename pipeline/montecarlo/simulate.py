@@ -41,7 +41,7 @@ from pipeline.contracts.plan import cases_entry
 from pipeline.errors import INTERRUPTED_EXIT_CODE, InputError
 from pipeline.model.inputs import DEFAULT_POST_INFLATION, MODES
 from pipeline.montecarlo import store
-from pipeline.montecarlo.bands import band_grids_from_pilot
+from pipeline.montecarlo.bands import BAND_PART_FIELDS, band_grids_from_pilot
 from pipeline.montecarlo.engines import Progress, run_dask, run_local
 from pipeline.montecarlo.histories import select_histories
 from pipeline.params import load_params, settings_from_params
@@ -161,7 +161,8 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
                                   settings.band_points_normalized, settings.band_bins,
                                   settings.mode, settings.post_inflation)
     plan = {"cases": cases_entry(cases_path), "n_cases": n_cases,
-            "settings": asdict(settings), "grids": asdict(grids)}
+            "settings": asdict(settings), "grids": asdict(grids),
+            "band_part_fields": list(BAND_PART_FIELDS)}
     store.prepare(out, plan)
     done = store.done_chunks(out)
     todo = [(str(cases_path), str(out), i, lo, hi, asdict(grids)) for i, lo, hi in chunks

@@ -62,33 +62,46 @@ def check_cases_file(cases_path: str | os.PathLike) -> int:
     return case_count(path)
 
 
-def read_case_rows(cases_path: str | os.PathLike, rows: np.ndarray) -> pd.DataFrame:
-    """The given rows of the cases file (case_id is the row number), in the given order:
-    only the columns the model and the dimensional results need, from only the row
-    groups that hold them. Missing dimensional columns are NaN."""
+def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The given rows of the cases file (case_id is the row number), in the given order,
+    as one array per column: only the columns the model and the dimensional results
+    need, from only the row groups that hold them (a range of rows is sliced from them,
+    not copied). Missing dimensional columns are NaN."""
     rows = np.asarray(rows, dtype=np.int64)
     pf = pq.ParquetFile(cases_path)
+    present = set(pf.schema_arrow.names)
     wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS]
-              if c in pf.schema_arrow.names]
+              if c in present]
     pieces, order, offset = [], [], 0
     for group in range(pf.num_row_groups):
         size = pf.metadata.row_group(group).num_rows
         inside = np.flatnonzero((rows >= offset) & (rows < offset + size))
         if inside.size:
             table = _row_group(cases_path, pf, group, wanted)
-            pieces.append(table.take(pa.array(rows[inside] - offset)))
+            local = rows[inside] - offset
+            if np.array_equal(local, np.arange(local[0], local[0] + local.size)):
+                pieces.append(table.slice(int(local[0]), int(local.size)))
+            else:
+                pieces.append(table.take(pa.array(local)))
             order.append(inside)
         offset += size
     if not pieces:
-        return _with_dimensions(pd.DataFrame(columns=wanted))
-    frame = pa.concat_tables(pieces).to_pandas()
+        columns = {c: np.empty(0, dtype=np.int64 if c == "case_id" else float) for c in wanted}
+        return _with_dimensions(columns, 0)
+    table = pa.concat_tables(pieces)
+    columns = {c: table.column(c).to_numpy() for c in wanted}
     position = np.empty(rows.size, dtype=np.int64)
     position[np.concatenate(order)] = np.arange(rows.size)
     if np.any(position != np.arange(rows.size)):  # ascending rows (a range) keep their order
-        frame = frame.iloc[position].reset_index(drop=True)
-    if not np.array_equal(frame["case_id"].to_numpy(), rows):
+        columns = {c: values[position] for c, values in columns.items()}
+    if not np.array_equal(columns["case_id"], rows):
         raise InputError(f"{cases_path}: case_id is not the row number")
-    return _with_dimensions(frame)
+    return _with_dimensions(columns, rows.size)
+
+
+def read_case_rows(cases_path: str | os.PathLike, rows: np.ndarray) -> pd.DataFrame:
+    """:func:`read_case_columns` as a DataFrame."""
+    return pd.DataFrame(read_case_columns(cases_path, rows))
 
 
 #: The row group read last, by (file, size, modification time, group, columns): chunks
@@ -102,7 +115,8 @@ def _row_group(cases_path: str | os.PathLike, pf: pq.ParquetFile, group: int,
     key = (os.path.abspath(cases_path), stat.st_size, stat.st_mtime_ns, group, tuple(columns))
     table = _LAST_ROW_GROUP.get(key)
     if table is None:
-        table = pf.read_row_group(group, columns=columns)
+        # One thread: the other cores run the kernel on other chunks meanwhile.
+        table = pf.read_row_group(group, columns=columns, use_threads=False)
         _LAST_ROW_GROUP.clear()
         _LAST_ROW_GROUP[key] = table
     return table
@@ -113,12 +127,12 @@ def read_case_range(cases_path: str | os.PathLike, start: int, stop: int) -> pd.
     return read_case_rows(cases_path, np.arange(start, stop))
 
 
-def _with_dimensions(frame: pd.DataFrame) -> pd.DataFrame:
+def _with_dimensions(columns: dict[str, np.ndarray], n_rows: int) -> dict[str, np.ndarray]:
     # A dimensionless experiment has no R_p, V0, q0, S_p: its dimensional results are NaN.
     for name in DIMENSIONAL_INPUTS:
-        if name not in frame.columns:
-            frame[name] = np.nan
-    return frame
+        if name not in columns:
+            columns[name] = np.full(n_rows, np.nan)
+    return columns
 
 
 # ---------------------------------------------------------------------------------------
@@ -137,14 +151,23 @@ def part_name(index: int) -> str:
     return f"part-{index:05d}.parquet"
 
 
-def write_chunk(out_dir: str | os.PathLike, index: int, results: pd.DataFrame,
-                band_arrays: Mapping[str, np.ndarray]) -> None:
-    """Write chunk ``index``: its band arrays, then its results, each atomically (the
-    order that resumption relies on)."""
+def write_chunk(out_dir: str | os.PathLike, index: int, results: Mapping[str, np.ndarray],
+                band_part: Mapping[str, np.ndarray]) -> None:
+    """Write chunk ``index``: its bands part, then its results (one array per column,
+    :func:`results_table`), each atomically (the order that resumption relies on)."""
     out = Path(out_dir)
     with io.atomic_path(out / "bands" / f"part-{index:05d}.npz") as tmp:
-        write_npz(tmp, band_arrays)
-    io.write_parquet(out / "results" / part_name(index), results, units=RESULT_UNITS)
+        write_npz(tmp, band_part)
+    io.write_parquet(out / "results" / part_name(index), results_table(results),
+                     units=RESULT_UNITS)
+
+
+def results_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
+    """The Arrow table of results columns, as pandas would convert them: text (object
+    arrays) as large strings, NaN as null."""
+    arrays = [pa.array(values, type=pa.large_string()) if values.dtype == object
+              else pa.array(values, from_pandas=True) for values in columns.values()]
+    return pa.Table.from_arrays(arrays, names=list(columns))
 
 
 #: Time stamp of every member of a bands part: the zip format stores one, np.savez the

@@ -11,6 +11,8 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
 
@@ -45,19 +47,47 @@ PAPER_MODE_EQUIVALENTS = {
 }
 
 
-def result_column(results: pd.DataFrame, name: str) -> np.ndarray:
-    """A model result column as floats; for a frame without it, its paper-mode
-    equivalent (:data:`PAPER_MODE_EQUIVALENTS`), or NaN where the frame has neither."""
-    if name not in results.columns and name in PAPER_MODE_EQUIVALENTS:
+def result_column(results: pd.DataFrame | Mapping[str, np.ndarray], name: str) -> np.ndarray:
+    """A model result column as floats; for results without it, its paper-mode
+    equivalent (:data:`PAPER_MODE_EQUIVALENTS`), or NaN where they have neither.
+    ``results`` is a DataFrame or a mapping of column names to arrays, with ``status``."""
+    if name not in results and name in PAPER_MODE_EQUIVALENTS:
         name = PAPER_MODE_EQUIVALENTS[name]
-        if name not in results.columns:
-            return np.full(len(results), np.nan)
-    return results[name].to_numpy(dtype=float)
+        if name not in results:
+            return np.full(len(results["status"]), np.nan)
+    return np.asarray(results[name], dtype=float)
 
 
-def force_scale(cases: pd.DataFrame) -> np.ndarray:
+def force_scale(cases: pd.DataFrame | Mapping[str, np.ndarray]) -> np.ndarray:
     """q0 S_p [N] of every case: the force of f_x = 1."""
-    return cases["dynamic_pressure_Pa"].to_numpy(dtype=float) * cases["sp_m2"].to_numpy(dtype=float)
+    return (np.asarray(cases["dynamic_pressure_Pa"], dtype=float)
+            * np.asarray(cases["sp_m2"], dtype=float))
+
+
+def dimensional_columns(results: pd.DataFrame | Mapping[str, np.ndarray],
+                        cases: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns of :data:`DIMENSIONAL_RESULTS`, in its order, from the dimensionless
+    results [1] of the cases (each a DataFrame or a mapping of column names to arrays,
+    row by row alike): time [s] = t* R_p / V0, force [N] = f_x q0 S_p, distance [m] =
+    x_f R_p, velocity [m/s] = u V0; the quantities at full inflation for inflated cases
+    only (NaN otherwise)."""
+    rp = np.asarray(cases["rp_m"], dtype=float)
+    v0 = np.asarray(cases["velocity_m_s"], dtype=float)
+    scale = force_scale(cases)
+    inflated = np.asarray(results["status"]) == "inflated"
+    return {
+        "inflation_time_s": np.asarray(results["t_inflation"]) * rp / v0,
+        "peak_force_N": result_column(results, "fx_peak") * scale,
+        "time_of_peak_s": result_column(results, "t_fx_peak") * rp / v0,
+        "peak_force_inflation_N": np.asarray(results["fx_max"]) * scale,
+        "time_of_peak_inflation_s": np.asarray(results["t_fx_max"]) * rp / v0,
+        "force_at_inflation_N": np.where(
+            inflated, result_column(results, "fx_at_inflation") * scale, np.nan),
+        "inflation_distance_m": np.where(
+            inflated, result_column(results, "x_f_at_inflation") * rp, np.nan),
+        "velocity_at_inflation_m_s": np.where(
+            inflated, result_column(results, "velocity_ratio_at_inflation") * v0, np.nan),
+    }
 
 
 def dimensional_results(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFrame:
@@ -73,25 +103,10 @@ def dimensional_results(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFr
 
     Returns
     -------
-    A copy of ``results`` with the columns of :data:`DIMENSIONAL_RESULTS`: time = t* R_p
-    / V0, force = f_x q0 S_p, distance = x_f R_p, velocity = u V0 (the quantities at full
-    inflation only for inflated cases).
+    A copy of ``results`` with the columns of :data:`DIMENSIONAL_RESULTS`
+    (:func:`dimensional_columns`).
     """
-    rp = cases["rp_m"].to_numpy(dtype=float)
-    v0 = cases["velocity_m_s"].to_numpy(dtype=float)
-    scale = force_scale(cases)
-    inflated = results["status"].to_numpy() == "inflated"
     out = results.copy()
-    out["inflation_time_s"] = results["t_inflation"].to_numpy() * rp / v0
-    out["peak_force_N"] = result_column(results, "fx_peak") * scale
-    out["time_of_peak_s"] = result_column(results, "t_fx_peak") * rp / v0
-    out["peak_force_inflation_N"] = results["fx_max"].to_numpy() * scale
-    out["time_of_peak_inflation_s"] = results["t_fx_max"].to_numpy() * rp / v0
-    out["force_at_inflation_N"] = np.where(
-        inflated, result_column(results, "fx_at_inflation") * scale, np.nan)
-    out["inflation_distance_m"] = np.where(
-        inflated, result_column(results, "x_f_at_inflation") * rp, np.nan)
-    out["velocity_at_inflation_m_s"] = np.where(
-        inflated, result_column(results, "velocity_ratio_at_inflation") * v0, np.nan
-    )
+    for name, values in dimensional_columns(results, cases).items():
+        out[name] = values
     return out
