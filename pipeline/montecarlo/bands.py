@@ -179,7 +179,7 @@ def band_part(grids: BandGrids, counts: list[np.ndarray], n_cases: int) -> dict[
     quarter of int64's bytes to write and to read back)."""
     part = {}
     for (axis, qty), blocks in zip(BAND_PAIRS, counts, strict=True):
-        slots = blocks.sum(axis=0)
+        slots = blocks[0] if len(blocks) == 1 else blocks.sum(axis=0)  # one block: no copy
         part[f"{axis}/{qty}/edges"] = grids.edges(qty)
         part[f"{axis}/{qty}/slots"] = slots.astype(np.min_scalar_type(int(slots.max(initial=0))))
         part[f"{axis}/{qty}/n_cases"] = np.asarray(n_cases, dtype=np.int64)
