@@ -32,6 +32,7 @@ import math
 import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -157,10 +158,14 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
          settings: SimulationSettings, engine: str, scheduler: str | None,
          log: Callable[[str], None]) -> dict[str, Any]:
     cases_path = out / "cases.parquet"
-    grids = band_grids_from_pilot(cases_path, settings.band_points,
-                                  settings.band_points_normalized, settings.band_bins,
-                                  settings.mode, settings.post_inflation)
-    plan = {"cases": cases_entry(cases_path), "n_cases": n_cases,
+    # The content hash reads the whole cases file (hashlib and the reads release the GIL):
+    # on another core while the pilot loads the compiled kernel and runs.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        entry = pool.submit(cases_entry, cases_path)
+        grids = band_grids_from_pilot(cases_path, settings.band_points,
+                                      settings.band_points_normalized, settings.band_bins,
+                                      settings.mode, settings.post_inflation)
+    plan = {"cases": entry.result(), "n_cases": n_cases,
             "settings": asdict(settings), "grids": asdict(grids),
             "band_part_fields": list(BAND_PART_FIELDS)}
     store.prepare(out, plan)
