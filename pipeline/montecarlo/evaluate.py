@@ -38,7 +38,7 @@ def model_columns(cases: Columns) -> dict[str, np.ndarray]:
 def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,
                    post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
     """The model's results, with case_id and dimensional results, for a frame of cases
-    (columns as read by :func:`pipeline.montecarlo.store.read_case_rows`), in the model's
+    (columns as read by :func:`pipeline.montecarlo.store.read_case_columns`), in the model's
     ``mode`` ("paper" or "continued", :data:`pipeline.model.inputs.MODES`) with the held
     phase ``post_inflation`` t_i* long [-] in the continued mode."""
     return pd.DataFrame(simulate_case_columns(cases, mode, post_inflation))

@@ -99,11 +99,6 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     return _with_dimensions(columns, rows.size)
 
 
-def read_case_rows(cases_path: str | os.PathLike, rows: np.ndarray) -> pd.DataFrame:
-    """:func:`read_case_columns` as a DataFrame."""
-    return pd.DataFrame(read_case_columns(cases_path, rows))
-
-
 #: The row group read last, by (file, size, modification time, group, columns): chunks
 #: are smaller than a row group and run in order, so each group is decoded once.
 _LAST_ROW_GROUP: dict[tuple, pa.Table] = {}
@@ -120,11 +115,6 @@ def _row_group(cases_path: str | os.PathLike, pf: pq.ParquetFile, group: int,
         _LAST_ROW_GROUP.clear()
         _LAST_ROW_GROUP[key] = table
     return table
-
-
-def read_case_range(cases_path: str | os.PathLike, start: int, stop: int) -> pd.DataFrame:
-    """Rows [start, stop) of the cases file."""
-    return read_case_rows(cases_path, np.arange(start, stop))
 
 
 def _with_dimensions(columns: dict[str, np.ndarray], n_rows: int) -> dict[str, np.ndarray]:

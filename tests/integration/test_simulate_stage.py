@@ -359,6 +359,21 @@ def test_paper_mode_monte_carlo_stops_at_full_inflation(sampled, tmp_path):
     assert (merged_bands(out / "bands")["t_normalized/f_x"].count == len(results)).all()
 
 
+def test_bands_parts_stored_otherwise_are_refused_in_one_line(sampled, tmp_path):
+    from pipeline.errors import InputError
+    from pipeline.montecarlo.store import write_npz
+
+    out = _copy_cases(sampled, tmp_path / "layout")
+    assert main(["simulate", "--out", str(out), "--params", _params(tmp_path)]) == 0
+    part = out / "bands" / "part-00001.npz"
+    # the accumulators' own persistence layout, not a bands part's
+    write_npz(part, {f"{key}/{name}": value for key, band in merged_bands(out / "bands").items()
+                     for name, value in band.to_arrays().items()})
+    with pytest.raises(InputError, match=r"part-00001\.npz: .*expected the fields edges, slots, "
+                                         r"n_cases.*\(rerun simulate\)"):
+        merged_bands(out / "bands")
+
+
 def test_refuses_an_unknown_mode(sampled, tmp_path, capsys):
     out = _copy_cases(sampled, tmp_path / "badmode")
     assert main(["simulate", "--out", str(out), "--params", _params(tmp_path, mode="extended")]) == 2
