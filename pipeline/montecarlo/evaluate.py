@@ -60,6 +60,7 @@ def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray) -> 
     columns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
                **model_api.result_columns(out, status)}
     columns.update(dimensional_columns(columns, cases))
+    # apply_model_form takes frames: two small ones, of the loads and of the factors only.
     index = pd.RangeIndex(len(columns["case_id"]))
     loads = pd.DataFrame({name: columns[name] for name in MODEL_FORM_LOADS}, index=index)
     factors = pd.DataFrame({name: np.asarray(cases[name], dtype=float)
