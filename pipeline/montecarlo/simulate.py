@@ -32,6 +32,7 @@ import math
 import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,7 @@ from pipeline.contracts.plan import cases_entry
 from pipeline.errors import INTERRUPTED_EXIT_CODE, InputError
 from pipeline.model.inputs import DEFAULT_POST_INFLATION, MODES
 from pipeline.montecarlo import store
-from pipeline.montecarlo.bands import band_grids_from_pilot
+from pipeline.montecarlo.bands import BAND_PART_FIELDS, band_grids_from_pilot
 from pipeline.montecarlo.engines import Progress, run_dask, run_local
 from pipeline.montecarlo.histories import select_histories
 from pipeline.params import load_params, settings_from_params
@@ -157,11 +158,16 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
          settings: SimulationSettings, engine: str, scheduler: str | None,
          log: Callable[[str], None]) -> dict[str, Any]:
     cases_path = out / "cases.parquet"
-    grids = band_grids_from_pilot(cases_path, settings.band_points,
-                                  settings.band_points_normalized, settings.band_bins,
-                                  settings.mode, settings.post_inflation)
-    plan = {"cases": cases_entry(cases_path), "n_cases": n_cases,
-            "settings": asdict(settings), "grids": asdict(grids)}
+    # The content hash reads the whole cases file (hashlib and the reads release the GIL):
+    # on another core while the pilot loads the compiled kernel and runs.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        entry = pool.submit(cases_entry, cases_path)
+        grids = band_grids_from_pilot(cases_path, settings.band_points,
+                                      settings.band_points_normalized, settings.band_bins,
+                                      settings.mode, settings.post_inflation)
+    plan = {"cases": entry.result(), "n_cases": n_cases,
+            "settings": asdict(settings), "grids": asdict(grids),
+            "band_part_fields": list(BAND_PART_FIELDS)}
     store.prepare(out, plan)
     done = store.done_chunks(out)
     todo = [(str(cases_path), str(out), i, lo, hi, asdict(grids)) for i, lo, hi in chunks
