@@ -4,9 +4,12 @@ Usage:  python benchmarks/bench_model.py [--n 100000] [--n-scipy 200] [--rtol 1e
 
 Prints the batch rate on one thread and on all threads (best of --repeat runs, the thread
 counts alternating, so that a shared machine's load falls on both alike), where the time
-of a case goes (accepted steps, right-hand-side evaluations, the time of one evaluation
-alone on states of the same cases), and the per-case time of scipy.integrate.solve_ivp
-(RK45, same rtol and atol) on a sample of the same cases, with the equations written out
+of a case goes (accepted steps, right-hand-side evaluations; the kernel's vector parts on
+their own: a Dormand-Prince step of LANES cases side by side, ``lane_step``, and its
+ordinary bookkeeping, ``lane_advance``, per case-step and per right-hand side; one scalar
+right-hand side alone on states of the same cases; the rest, the scalar side: events,
+peak search, starts and ends), and the per-case time of scipy.integrate.solve_ivp (RK45,
+same rtol and atol) on a sample of the same cases, with the equations written out
 separately in tests/reference_model.py.
 """
 
@@ -89,6 +92,55 @@ def rhs_nanoseconds(cases: pd.DataFrame, rtol: float, atol: float, repeat: int) 
     return 1e9 * best
 
 
+@numba.njit
+def _lane_passes(lanes, repeat):
+    for _ in range(repeat):
+        kernel.lane_step(lanes)
+
+
+@numba.njit
+def _advance_passes(lanes, repeat):
+    for _ in range(repeat):
+        kernel.lane_advance(lanes)
+
+
+def lane_nanoseconds(cases: pd.DataFrame, rtol: float, atol: float, repeat: int) -> tuple[float, float]:
+    """Time [ns] of ``lane_step`` and of ``lane_advance`` per case-step (a call over LANES
+    cases divided by LANES), on lanes holding states along the openings of ``cases``,
+    best of ``repeat`` passes of 20,000 calls, one thread."""
+    _, hist = inflate_batch_history(cases.iloc[: kernel.LANES], np.linspace(0.0, 1.0, 3)[1:2],
+                                    normalized=True, rtol=rtol, atol=atol)
+    params = batch_parameters(cases.iloc[: kernel.LANES], rtol=rtol, atol=atol)
+    lanes = np.zeros(kernel.N_LANE_ROWS * kernel.LANES)
+    for lane in range(kernel.LANES):
+        p = params[lane]
+        work = kernel.new_work()
+        run = np.zeros(kernel.N_RUN)
+        work[15, :kernel.N_STATE] = hist[lane, 0, 1:6]
+        kt, fr = p[kernel.P_K_T], p[kernel.P_FROUDE]
+        run[kernel.RS_MU_T] = 0.0 if math.isinf(kt) else 1.0 / kt
+        run[kernel.RS_INV_FR2] = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
+        kernel.rhs(work[15], p, run[kernel.RS_MU_T], run[kernel.RS_INV_FR2], work[0])
+        run[kernel.RS_H] = 0.05
+        run[kernel.RS_T_STOP] = 1e9
+        kernel._run_to_lane(lanes, lane, p, run, work, True)
+    best_step = best_advance = math.inf
+    calls = 20_000
+    _lane_passes(lanes.copy(), 1)
+    _advance_passes(lanes.copy(), 1)
+    for _ in range(repeat):
+        trial = lanes.copy()  # the same step every pass: lane_step does not move the state
+        start = time.perf_counter()
+        _lane_passes(trial, calls)
+        best_step = min(best_step, (time.perf_counter() - start) / calls)
+        trial = lanes.copy()
+        kernel.lane_step(trial)
+        start = time.perf_counter()
+        _advance_passes(trial, calls)
+        best_advance = min(best_advance, (time.perf_counter() - start) / calls)
+    return 1e9 * best_step / kernel.LANES, 1e9 * best_advance / kernel.LANES
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100_000)
@@ -110,6 +162,7 @@ def main() -> None:
             seconds[n_threads] = min(best, time.perf_counter() - start)
     numba.set_num_threads(1)
     rhs_ns = rhs_nanoseconds(cases.iloc[:2000], args.rtol, args.atol, args.repeat)
+    step_ns, advance_ns = lane_nanoseconds(cases, args.rtol, args.atol, args.repeat)
     numba.set_num_threads(threads)
     counts = result["status"].value_counts().to_dict()
 
@@ -129,8 +182,15 @@ def main() -> None:
           f"({1e6 * numba_per_case:.2f} us/case, {1e9 * numba_per_case / steps:.0f} ns/step)")
     print(f"inflate_batch, {threads} threads: {args.n / seconds[threads]:12,.0f} cases/s  "
           f"(x{seconds[1] / seconds[threads]:.2f})")
-    print(f"one right-hand side alone: {rhs_ns:.1f} ns; all of a case's: "
-          f"{evaluations * rhs_ns / 1e3:.2f} us ({evaluations * rhs_ns / 1e3 / (1e6 * numba_per_case):.0%})")
+    tried = steps + result["n_rejected"].mean()  # steps computed, accepted or not
+    vector_us = tried * (step_ns + advance_ns) / 1e3
+    print(f"one scalar right-hand side alone: {rhs_ns:.1f} ns")
+    print(f"lane_step per case-step ({kernel.LANES} lanes): {step_ns:.1f} ns, "
+          f"{step_ns / 7:.1f} ns per right-hand side (6 stages, the middle); lane_advance "
+          f"{advance_ns:.1f} ns")
+    print(f"per case: vector parts {vector_us:.2f} us ({vector_us / (1e6 * numba_per_case):.0%}), "
+          f"scalar side {1e6 * numba_per_case - vector_us:.2f} us (events, peak search, "
+          f"starts and ends, the lane loop)")
     print(f"scipy solve_ivp RK45:     {1 / scipy_per_case:12,.0f} cases/s  "
           f"({1e6 * scipy_per_case:.0f} us/case, {len(sample)} cases, no peak search)")
     print(f"speed-up per case, one thread: x{scipy_per_case / numba_per_case:.0f}")

@@ -352,15 +352,24 @@ def rhs(y, p, mu_t, inv_fr2, dydt):
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def held_terms(uf, gam, kc, cd, bx, mu_t, inv_fr2):
-    """((3/8) f_x, mu, sin(gamma)/Fr^2, cos(gamma)) of :func:`rhs_held` at (dx_f/dt*, gamma)
-    (inlined there, in the lane stages and in :func:`_band_forces`). mu, sin(gamma)/Fr^2
-    and cos(gamma) have the bits of :func:`opening_terms` at r_c = 1."""
+def held_constants(kc, bx, mu_t):
+    """(mu, 1 / (1 + mu (k_c + B_x))) of the held canopy (:func:`rhs_held`), constant over
+    a case: the lanes keep them as rows. mu has the bits of :func:`opening_terms`'s at
+    r_c = 1."""
     mu = mu_t / (1.0 - kc * mu_t)
+    return mu, 1.0 / (1.0 + mu * (kc + bx))
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def held_terms(uf, gam, cd, bx, inv_mass, inv_fr2):
+    """((3/8) f_x, sin(gamma)/Fr^2, cos(gamma)) of :func:`rhs_held` at (dx_f/dt*, gamma),
+    with ``inv_mass`` of :func:`held_constants` (inlined there, in the lane stages and in
+    :func:`_band_forces`); sin(gamma)/Fr^2 and cos(gamma) have the bits of
+    :func:`opening_terms`'s."""
     sin_gam, cos_gam = _sin_cos(gam)
     g_along = sin_gam * inv_fr2
-    force = (0.375 * cd * uf * uf + bx * g_along) / (1.0 + mu * (kc + bx))  # (3/8) f_x
-    return force, mu, g_along, cos_gam
+    force = (0.375 * cd * uf * uf + bx * g_along) * inv_mass  # (3/8) f_x
+    return force, g_along, cos_gam
 
 
 @njit(**JIT_OPTIONS)
@@ -399,7 +408,8 @@ def rhs_held(y, p, mu_t, inv_fr2, dydt):
     bx = p[P_B_X]
     uf = y[Y_UF]
     gam = y[Y_GAMMA]
-    force, mu, g_along, cos_gam = held_terms(uf, gam, p[P_K_C], p[P_C_D], bx, mu_t, inv_fr2)
+    mu, inv_mass = held_constants(p[P_K_C], bx, mu_t)
+    force, g_along, cos_gam = held_terms(uf, gam, p[P_C_D], bx, inv_mass, inv_fr2)
     dydt[Y_XF] = uf
     dydt[Y_UF] = g_along - mu * force
     dydt[Y_R] = 0.0
@@ -768,11 +778,12 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
             out[j] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
         return
     if held:
+        _, inv_mass = held_constants(p[P_K_C], p[P_B_X], mu_t)
         for j in range(points.shape[0]):
             theta = (points[j] * scale - t) / h
-            force, _, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
-                                        _dense_component(y, q, Y_GAMMA, theta), p[P_K_C],
-                                        p[P_C_D], p[P_B_X], mu_t, inv_fr2)
+            force, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
+                                     _dense_component(y, q, Y_GAMMA, theta), p[P_C_D],
+                                     p[P_B_X], inv_mass, inv_fr2)
             out[j] = force * (8.0 / 3.0)
     else:
         for j in range(points.shape[0]):
@@ -904,13 +915,14 @@ LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_MU_T, LN_INV_FR2, LN_RTOL, LN_ATOL 
 # steps (in a batch; a case integrated on its own takes every step on the scalar side,
 # which gives the same bits). LN_FX_START, LN_FX_Q1, LN_FX_Q3: f_x at theta = 0, 1/4 and
 # 3/4 of the step, with LN_FX_MID and LN_FX_NEW the force samples of a case recording
-# bands (lane_quarter_forces).
+# bands (lane_quarter_forces). LN_HELD_MU, LN_HELD_INV_MASS: held_constants.
 (
     LN_T, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T, LN_BEST_F,
     LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE, LN_T_STOP, LN_MAX_STEPS,
     LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION, LN_FX_START, LN_FX_Q1, LN_FX_Q3,
-) = range(LN_H + 16, LN_H + 38)
-LN_Y_PREV = LN_H + 38          # the previous step's start and dense output (the peak
+    LN_HELD_MU, LN_HELD_INV_MASS,
+) = range(LN_H + 16, LN_H + 40)
+LN_Y_PREV = LN_H + 40          # the previous step's start and dense output (the peak
 LN_Q_PREV = LN_Y_PREV + N_STATE  # search brackets across two steps)
 N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
 # What a lane needs of the scalar side after lane_advance (row LN_ATTENTION): nothing
@@ -971,11 +983,12 @@ def _lane_model(lanes, l, uf, r, w, gam):
     force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(
         uf, r, w, gam, kc, cd, lanes[LN_CR * LANES + l], bx, lanes[LN_BR * LANES + l],
         lanes[LN_X0 * LANES + l], mu_t, inv_fr2)
-    held_force, held_mu, _, _ = held_terms(uf, gam, kc, cd, bx, mu_t, inv_fr2)
+    held_force, _, _ = held_terms(uf, gam, cd, bx, lanes[LN_HELD_INV_MASS * LANES + l],
+                                  inv_fr2)
     held = lanes[LN_HELD * LANES + l] == 1.0
     if held:
         force = held_force
-        mu = held_mu
+        mu = lanes[LN_HELD_MU * LANES + l]
         radial_acc = 0.0
         ok = True
     gamma_rate = inv_fr2 * cos_gam / ((1.0 + bx * (r * r * r) * mu_t) * uf)
@@ -1152,6 +1165,8 @@ def _run_to_lane(lanes, l, p, run, work, fast):
     lanes[LN_R_COLLAPSE * LANES + l] = p[P_R_COLLAPSE]
     lanes[LN_U_STALL * LANES + l] = p[P_U_STALL]
     lanes[LN_FAST * LANES + l] = 1.0 if fast else 0.0
+    lanes[LN_HELD_MU * LANES + l], lanes[LN_HELD_INV_MASS * LANES + l] = held_constants(
+        p[P_K_C], p[P_B_X], run[RS_MU_T])
     lanes[LN_ATTENTION * LANES + l] = ATTEND_NONE
 
 
@@ -1174,6 +1189,19 @@ def _keep_if(lanes, row, l, take, value):
     """lanes[row, l] = value where ``take``, unchanged elsewhere (a select)."""
     old = lanes[row * LANES + l]
     lanes[row * LANES + l] = value if take else old
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _advance_component(lanes, l, i, take):
+    """Where ``take``, component i of lane l moves on a step: the step's start and dense
+    output become the previous step's, the fifth-order solution the state, and the last
+    stage the first (FSAL)."""
+    _keep_if(lanes, LN_Y_PREV + i, l, take, lanes[(LN_Y + i) * LANES + l])
+    _keep_if(lanes, LN_Y + i, l, take, lanes[(LN_Y_NEW + i) * LANES + l])
+    _keep_if(lanes, LN_K + i, l, take, lanes[(LN_K + 6 * N_STATE + i) * LANES + l])
+    for j in range(4):
+        _keep_if(lanes, LN_Q_PREV + N_STATE * j + i, l, take,
+                 lanes[(LN_Q + N_STATE * j + i) * LANES + l])
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1253,19 +1281,11 @@ def lane_advance(lanes):
         _keep_if(lanes, LN_T_PREV, l, ordinary, t)
         _keep_if(lanes, LN_H_PREV, l, ordinary, h)
         _keep_if(lanes, LN_T, l, ordinary, t_end)
-        # Ordinary lanes marked (the geometry flag is no longer needed), for the moves of
-        # the state below and for the scalar side, which records such a step on grids.
+        for i in (Y_XF, Y_UF, Y_R, Y_W, Y_GAMMA):  # unrolled: constant rows
+            _advance_component(lanes, l, i, ordinary)
+        # Ordinary lanes marked (the geometry flag is no longer needed) for the scalar
+        # side, which records such a step on grids.
         lanes[LN_OK * LANES + l] = LANE_ORDINARY if ordinary else lanes[LN_OK * LANES + l]
-    for i in range(N_STATE):
-        for l in range(LANES):
-            ordinary = lanes[LN_OK * LANES + l] == LANE_ORDINARY
-            _keep_if(lanes, LN_Y_PREV + i, l, ordinary, lanes[(LN_Y + i) * LANES + l])
-            _keep_if(lanes, LN_Y + i, l, ordinary, lanes[(LN_Y_NEW + i) * LANES + l])
-            _keep_if(lanes, LN_K + i, l, ordinary, lanes[(LN_K + 6 * N_STATE + i) * LANES + l])
-    for i in range(4 * N_STATE):
-        for l in range(LANES):
-            ordinary = lanes[LN_OK * LANES + l] == LANE_ORDINARY
-            _keep_if(lanes, LN_Q_PREV + i, l, ordinary, lanes[(LN_Q + i) * LANES + l])
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1745,6 +1765,81 @@ def _count_case(fx_t_star, fx_time, fx_t_normalized, force_scale, fx_edges, forc
     _count_row(fx_t_normalized, force_scale, force_edges, counts_t_normalized_force)
 
 
+@njit(**STEP_JIT_OPTIONS)
+def _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids, hists, out, status,
+                 works, runs, steps, fx_t_star, fx_time, fx_t_normalized, grid_t_star,
+                 grid_time, time_to_t_star, grid_t_normalized, force_scale, fx_edges,
+                 force_edges, counts_t_star, counts_time_force, counts_t_normalized,
+                 counts_t_normalized_force, count_bands):
+    """The scalar side of lane l in :func:`integrate_cases` after lane_advance left it
+    something to do: finish its step (ATTEND_FINISH), end its case if it has ended (the
+    results, the band values counted), and start the next cases of the block (up to hi)
+    until one takes a step, handed to the lane; or none, and the lane is left empty.
+    ``restart``: start the lane's case again (after its steps buffer grew).
+
+    Returns the next case of the block to start; or -1 - that when the case's steps
+    overflowed the steps buffers (the caller doubles them and calls again with
+    ``restart``). Takes the batch's arrays whole and slices them here, without reference
+    counting (see :func:`_record_lane_step`)."""
+    own_grids = grids.shape[0] > 1
+    c = case_of[l]
+    if restart:
+        g = c if own_grids else 0
+        _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l], fx_t_star[l],
+                    fx_time[l], fx_t_normalized[l])
+    elif c >= 0:
+        g = c if own_grids else 0
+        attention = lanes[LN_ATTENTION * LANES + l]
+        _lane_to_run(lanes, l, runs[l], works[l])
+        if attention == ATTEND_FINISH:
+            _step_finish(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
+                         grid_t_star, grid_time,
+                         time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
+                         grid_t_normalized, fx_t_star[l], fx_time[l], fx_t_normalized[l],
+                         steps[l], out[c])
+    # Until lane l holds a case that takes a step: end the one that has ended, start the
+    # next.
+    while True:
+        c = case_of[l]
+        if c < 0:
+            if next_case >= hi:
+                break
+            c = next_case
+            next_case += 1
+            case_of[l] = c
+            g = c if own_grids else 0
+            code, done = _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l],
+                                     fx_t_star[l], fx_time[l], fx_t_normalized[l])
+            if done:
+                status[c] = code
+                if count_bands:
+                    _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l], force_scale[c],
+                                fx_edges, force_edges, counts_t_star, counts_time_force,
+                                counts_t_normalized, counts_t_normalized_force)
+                case_of[l] = -1
+                continue
+        if _step_ready(params[c], runs[l]):
+            break
+        code = _case_end(params[c], runs[l], works[l], out[c])
+        if works[l, BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:
+            return -1 - next_case
+        status[c] = code
+        if count_bands:
+            _replay_bands(steps[l], int(works[l, BAND_CURSOR, C_KEPT]), params[c],
+                          runs[l, RS_MU_T], runs[l, RS_INV_FR2], out[c, O_T_INFLATION],
+                          grid_t_star, grid_time, time_to_t_star[c], grid_t_normalized,
+                          fx_t_star[l], fx_time[l], fx_t_normalized[l])
+            _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l], force_scale[c], fx_edges,
+                        force_edges, counts_t_star, counts_time_force, counts_t_normalized,
+                        counts_t_normalized_force)
+        case_of[l] = -1
+    if case_of[l] >= 0:
+        _run_to_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
+    else:
+        lanes[LN_ATTENTION * LANES + l] = ATTEND_FINISH
+    return next_case
+
+
 @njit(**JIT_OPTIONS)
 def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid_time,
                     time_to_t_star, grid_t_normalized, force_scale, fx_edges, force_edges,
@@ -1778,71 +1873,32 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
         n_active = 0
         for l in range(LANES):
             c = case_of[l]
-            attention = lanes[LN_ATTENTION * LANES + l]
-            g = c if own_grids else 0
             if c >= 0 and records and lanes[LN_OK * LANES + l] == LANE_ORDINARY:
-                _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists,
-                                  grid_t_star, grid_time, grid_t_normalized, steps)
-            if c >= 0 and attention == ATTEND_NONE:
+                _record_lane_step(lanes, l, c, c if own_grids else 0, params, runs, works, grids,
+                                  hists, grid_t_star, grid_time, grid_t_normalized, steps)
+            if c >= 0 and lanes[LN_ATTENTION * LANES + l] == ATTEND_NONE:
                 n_active += 1  # lane_advance took the step and the next one is ready
                 continue
-            if c >= 0:
-                _lane_to_run(lanes, l, runs[l], works[l])
-                if attention == ATTEND_FINISH:
-                    _step_finish(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
-                                 grid_t_star, grid_time,
-                                 time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
-                                 grid_t_normalized, fx_t_star[l], fx_time[l],
-                                 fx_t_normalized[l], steps[l], out[c])
-            # Until lane l holds a case that takes a step: end the one that has ended,
-            # start the next.
+            restart = False
             while True:
-                c = case_of[l]
-                g = c if own_grids else 0
-                if c < 0:
-                    if next_case >= hi:
-                        break
-                    c = next_case
-                    g = c if own_grids else 0
-                    next_case += 1
-                    case_of[l] = c
-                    code, done = _case_start(params[c], grids[g], out[c], hists[g], works[l],
-                                             runs[l], fx_t_star[l], fx_time[l],
-                                             fx_t_normalized[l])
-                    if done:
-                        status[c] = code
-                        if count_bands:
-                            _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l],
-                                        force_scale[c], fx_edges, force_edges, counts_t_star,
-                                        counts_time_force, counts_t_normalized,
-                                        counts_t_normalized_force)
-                        case_of[l] = -1
-                        continue
-                if _step_ready(params[c], runs[l]):
+                after = _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids,
+                                     hists, out, status, works, runs, steps, fx_t_star,
+                                     fx_time, fx_t_normalized, grid_t_star, grid_time,
+                                     time_to_t_star, grid_t_normalized, force_scale, fx_edges,
+                                     force_edges, counts_t_star, counts_time_force,
+                                     counts_t_normalized, counts_t_normalized_force,
+                                     count_bands)
+                if after >= 0:
+                    next_case = after
                     break
-                code = _case_end(params[c], runs[l], works[l], out[c])
-                if works[l, BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:
-                    larger = np.empty((LANES, 2 * steps.shape[1], STEP_ROWS, N_STATE))
-                    larger[:, :steps.shape[1]] = steps
-                    steps = larger
-                    _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l],
-                                fx_t_star[l], fx_time[l], fx_t_normalized[l])
-                    continue
-                status[c] = code
-                if count_bands:
-                    _replay_bands(steps[l], int(works[l, BAND_CURSOR, C_KEPT]), params[c],
-                                  runs[l, RS_MU_T], runs[l, RS_INV_FR2], out[c, O_T_INFLATION],
-                                  grid_t_star, grid_time, time_to_t_star[c], grid_t_normalized,
-                                  fx_t_star[l], fx_time[l], fx_t_normalized[l])
-                    _count_case(fx_t_star[l], fx_time[l], fx_t_normalized[l], force_scale[c],
-                                fx_edges, force_edges, counts_t_star, counts_time_force,
-                                counts_t_normalized, counts_t_normalized_force)
-                case_of[l] = -1
+                # The case's steps overflowed the buffers: double them and start it again.
+                next_case = -1 - after
+                larger = np.empty((LANES, 2 * steps.shape[1], STEP_ROWS, N_STATE))
+                larger[:, :steps.shape[1]] = steps
+                steps = larger
+                restart = True
             if case_of[l] >= 0:
                 n_active += 1
-                _run_to_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
-            else:
-                lanes[LN_ATTENTION * LANES + l] = ATTEND_FINISH
         if n_active == 0:
             return
         lane_step(lanes)

@@ -102,6 +102,11 @@ def _random_lanes(rng: np.random.Generator, held: bool) -> np.ndarray:
                          ("BR", 0.5, 2.0), ("MU_T", 0.0, 0.05), ("INV_FR2", 0.0, 0.05)]:
         row(getattr(k, f"LN_{name}"), rng.uniform(lo, hi, n))
     row(k.LN_X0, 1.5 / 0.35)
+    for lane in range(n):
+        at = lambda r: lanes[r * k.LANES + lane]  # noqa: E731
+        mu, inv_mass = k.held_constants(at(k.LN_KC), at(k.LN_BX), at(k.LN_MU_T))
+        lanes[k.LN_HELD_MU * k.LANES + lane] = mu
+        lanes[k.LN_HELD_INV_MASS * k.LANES + lane] = inv_mass
     row(k.LN_RTOL, 1e-8)
     row(k.LN_ATOL, 1e-10)
     return lanes
