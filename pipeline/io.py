@@ -12,12 +12,16 @@ import os
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+if TYPE_CHECKING:
+    import numpy as np
+    import pandas as pd
 
 from pipeline.errors import InputError
 
@@ -147,6 +151,60 @@ def dictionary_columns(schema: pa.Schema) -> list[str]:
     return [f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)]
 
 
+def arrow_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
+    """A pyarrow Table of equal-length numpy columns, in their order.
+
+    Numeric and boolean columns are wrapped, not copied; text (object) columns become
+    ``large_string``, the type that pandas' str columns convert to, so that the Parquet
+    schema is the one :func:`write_parquet` gives a DataFrame of the same columns.
+    """
+    return pa.table({name: _arrow_array(values) for name, values in columns.items()})
+
+
+def _arrow_array(values: np.ndarray) -> pa.Array:
+    if values.dtype != object:
+        return pa.array(values)
+    if values.size and (values == values[0]).all():  # one text repeated (a type, a reason)
+        return pa.repeat(pa.scalar(values[0], pa.large_string()), values.size)
+    return pa.array(values, type=pa.large_string())
+
+
+class ParquetBlockWriter:
+    """Tables appended as row groups to one Parquet file, each encoded and written on a
+    thread while the caller computes the next (pyarrow releases the GIL while it encodes
+    and writes); a block waits for the one before it, so at most two are held.
+
+    Parameters
+    ----------
+    path : the Parquet file.
+    schema : the file's schema (with its metadata, :func:`schema_with_units`); every
+        table written has its names and types.
+    """
+
+    def __init__(self, path: str | os.PathLike, schema: pa.Schema) -> None:
+        self._writer = pq.ParquetWriter(path, schema, use_dictionary=dictionary_columns(schema))
+        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="parquet-writer")
+        self._pending: Future | None = None
+
+    def write(self, table: pa.Table, row_group_size: int | None = None) -> None:
+        """Queue ``table``, after the previous one is written (its error raised here)."""
+        self._wait()
+        self._pending = self._thread.submit(self._writer.write_table, table, row_group_size=row_group_size)
+
+    def close(self) -> None:
+        """Finish the queued table and the file's footer; raise the writing's error, if any."""
+        try:
+            self._wait()
+        finally:
+            self._thread.shutdown()
+            self._writer.close()
+
+    def _wait(self) -> None:
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+
 def read_parquet_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """Schema metadata of a Parquet file written by :func:`write_parquet`, JSON-decoded."""
     meta = pq.read_schema(path).metadata or {}
@@ -236,6 +294,8 @@ def read_parquet_columns(
     -------
     pandas.DataFrame
     """
+    import pandas as pd
+
     names = parquet_column_names(path, needed)
     if wanted is None:
         return pd.read_parquet(path)

@@ -46,8 +46,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import special, stats
-from scipy.stats import _continuous_distns
+from scipy import special
 
 from pipeline.errors import InputError
 
@@ -101,10 +100,17 @@ class Distribution:
 
     kind: str
     params: Mapping[str, Any]
-    _frozen: Any = field(default=None, compare=False, repr=False)
+    # Made on first use and kept: scipy's frozen distribution (cdf and moments) and the
+    # Student-t quantile table.
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_frozen", _scipy_frozen(self.kind, self.params))
+    @property
+    def _frozen(self) -> Any:
+        """The scipy.stats frozen distribution of this kind (of ln X for log_student_t;
+        None for discrete); scipy.stats is imported only when one is needed."""
+        if "frozen" not in self._cache:
+            self._cache["frozen"] = _scipy_frozen(self.kind, self.params)
+        return self._cache["frozen"]
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
         """Inverse CDF.
@@ -127,17 +133,36 @@ class Distribution:
             cumulative[-1] = 1.0
             index = np.searchsorted(cumulative, u, side="right")
             return values[np.minimum(index, len(values) - 1)]
-        # The kinds below skip scipy's per-call argument handling (and, for the truncated
-        # normal, its per-element recomputation of constants): the same formulas in the
-        # same order, so the same bits as the frozen distribution's ppf (tested).
+        # scipy.stats' quantile formulas in its order of operations (its bits) without its
+        # per-call argument handling; the truncated normal and the Student-t by faster
+        # routes that agree with scipy.stats to 1e-12 (both tested).
         if self.kind == "normal":
             return special.ndtri(u) * p["std"] + p["mean"]
         if self.kind == "truncated_normal":
             return truncated_normal_ppf(u, (p["low"] - p["mean"]) / p["std"],
                                         (p["high"] - p["mean"]) / p["std"]) * p["std"] + p["mean"]
+        if self.kind == "uniform":
+            return u * (p["high"] - p["low"]) + p["low"]
+        if self.kind == "log_uniform":
+            low, high = np.log(p["low"]), np.log(p["high"])
+            return np.exp(low + u * (high - low))
+        if self.kind == "triangular":
+            scale = p["high"] - p["low"]
+            c = (p["mode"] - p["low"]) / scale
+            return select(u < c, np.sqrt(c * u), 1 - np.sqrt((1 - c) * (1 - u))) * scale + p["low"]
+        if self.kind == "lognormal":
+            return np.exp(p["sigma_log"] * special.ndtri(u)) * p["median"]
         if self.kind == "log_student_t":
-            return np.exp(special.stdtrit(p["df"], u) * p["sigma_log"] + math.log(p["median"]))
-        return np.asarray(self._frozen.ppf(u), dtype=float)
+            return np.exp(self._student_t_ppf(u) * p["sigma_log"] + math.log(p["median"]))
+        raise ValueError(f"unknown distribution kind {self.kind!r}")
+
+    def _student_t_ppf(self, u: np.ndarray) -> np.ndarray:
+        df = self.params["df"]
+        if df < STUDENT_T_TABLE_MIN_DF:
+            return special.stdtrit(df, u)
+        if "student_t" not in self._cache:
+            self._cache["student_t"] = StudentTQuantile(df)
+        return self._cache["student_t"](u)
 
     def cdf(self, x: np.ndarray) -> np.ndarray:
         """Cumulative distribution function [-] at ``x`` (unit of the field)."""
@@ -203,19 +228,128 @@ class Distribution:
         return out
 
 
+def normal_mass(a: float, b: float) -> float:
+    """Probability [-] of the standard normal in [a, b], from the nearer tail, so that an
+    interval far in the upper tail keeps its digits."""
+    if a > 0:
+        return float(special.ndtr(-a) - special.ndtr(-b))
+    return float(special.ndtr(b) - special.ndtr(a))
+
+
 def truncated_normal_ppf(u: np.ndarray, a: float, b: float) -> np.ndarray:
     """Inverse CDF of the standard normal truncated to [a, b], at probabilities ``u`` in
-    (0, 1) [-]: scipy's ``truncnorm._ppf`` (in log space, from the nearer tail) with its
-    constants, which depend on a and b only, computed once rather than per element."""
-    log_mass = float(np.asarray(_continuous_distns._log_gauss_mass(np.array([a]), np.array([b])))[0])
-    if a < 0:
-        start = np.full(u.shape, special.log_ndtr(a))
-        return special.ndtri_exp(special.logsumexp([start, np.log(u) + log_mass], axis=0))
-    start = np.full(u.shape, special.log_ndtr(-b))
-    return -special.ndtri_exp(special.logsumexp([start, np.log1p(-u) + log_mass], axis=0))
+    (0, 1) [-].
+
+    Below the median of the truncated law x = Phi^-1(Phi(a) + u m), above it
+    x = -Phi^-1(Phi(-b) + (1 - u) m), m the mass in [a, b]: each branch sums
+    probabilities below 1/2, whose tails keep their digits (1 - u is exact for u >= 1/2),
+    so that one Phi^-1 a value suffices, where scipy's ``truncnorm`` works in log space;
+    the two agree to 1e-12 relative (tested), the sums here being the more accurate near
+    the far end of a one-sided truncation.
+    """
+    below_a = float(special.ndtr(a))
+    above_b = float(special.ndtr(-b))
+    mass = normal_mass(a, b)
+    lower = u <= (0.5 - below_a) / mass
+    z = special.ndtri(select(lower, below_a + u * mass, above_b + (1.0 - u) * mass))
+    return np.clip(z * select(lower, 1.0, -1.0), a, b)
+
+
+def select(condition: np.ndarray, a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
+    """``a`` where ``condition`` holds, else ``b``, for finite a and b: ``np.where``'s
+    values (up to the sign of a zero), by arithmetic, which does not slow down by a
+    factor of ten, as ``np.where``'s branch per element does, on a random condition."""
+    chosen = condition.astype(float)
+    return a * chosen + b * (1.0 - chosen)
+
+
+#: Intervals of :class:`StudentTQuantile`'s table.
+STUDENT_T_INTERVALS = 1024
+#: Smallest df that :class:`StudentTQuantile` serves (its tails grow as p^(-1/df): below
+#: df = 1 faster than the table follows); a smaller one takes scipy.special.stdtrit.
+STUDENT_T_TABLE_MIN_DF = 1.0
+
+
+class StudentTQuantile:
+    """The quantile function of the Student-t with ``df`` >= 1 degrees of freedom, by table.
+
+    ``scipy.special.stdtrit`` (which ``scipy.stats.t.ppf`` calls) costs about 0.3 us a
+    value; this costs about 25 ns and agrees with it to 1e-13 (relative, or absolute where
+    |t| < 1; tested for df from 1 to 1e10). With p = min(u, 1 - u) and
+    r = sqrt(-2 ln(2 p)) (0 at the median; about the normal score |z| in the tails), the
+    function y(r) = asinh(t(p)) is smooth on the whole range [0, r(U_MIN)]: t itself near
+    the median, nearly linear in r^2 in the tails, where t grows as p^(-1/df). It is
+    interpolated by quintic Hermite polynomials on :data:`STUDENT_T_INTERVALS` equal
+    intervals of r, from y, dy/dr and d2y/dr2 at the knots (t from ``stdtrit``, its
+    derivatives from the density), and t = -+ sinh(y) by the symmetry t(1 - p) = -t(p).
+
+    Parameters
+    ----------
+    df : degrees of freedom [-], >= :data:`STUDENT_T_TABLE_MIN_DF`.
+    """
+
+    def __init__(self, df: float) -> None:
+        if not df >= STUDENT_T_TABLE_MIN_DF:
+            raise ValueError(f"df must be >= {STUDENT_T_TABLE_MIN_DF:g}, got {df!r}")
+        self.df = float(df)
+        self.step = math.sqrt(-2.0 * math.log(2.0 * U_MIN)) / STUDENT_T_INTERVALS
+        r = np.arange(STUDENT_T_INTERVALS + 1) * self.step
+        p = 0.5 * np.exp(-0.5 * r * r)
+        t = special.stdtrit(self.df, p)
+        # t'(p) = 1 / f(t) and t''(p) = (df + 1) t / (df + t^2) t'(p)^2, f the density;
+        # p(r) = exp(-r^2 / 2) / 2, so p' = -r p and p'' = (r^2 - 1) p.
+        log_density = log_gamma_half_ratio(0.5 * self.df) - 0.5 * math.log(math.pi * self.df) \
+            - 0.5 * (self.df + 1) * np.log1p(t * t / self.df)
+        dt_dp = np.exp(-log_density)
+        d2t_dp2 = (self.df + 1) * t / (self.df + t * t) * dt_dp * dt_dp
+        dt = dt_dp * (-r * p)
+        d2t = d2t_dp2 * (r * p) ** 2 + dt_dp * (r * r - 1) * p
+        root = np.sqrt(1.0 + t * t)
+        y, dy, d2y = np.arcsinh(t), dt / root, d2t / root - t * dt * dt / root**3
+        self.coefficients = _quintic_hermite(y, dy * self.step, d2y * self.step**2)
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        """The quantiles [-] at probabilities ``u`` in [U_MIN, U_MAX]."""
+        upper = u > 0.5
+        p = select(upper, 1.0 - u, u)
+        x = np.sqrt(-2.0 * np.log(2.0 * p)) / self.step
+        i = np.minimum(x.astype(np.intp), STUDENT_T_INTERVALS - 1)
+        s = x - i
+        c = self.coefficients
+        y = c[5].take(i)
+        for k in (4, 3, 2, 1, 0):
+            y = y * s + c[k].take(i)
+        return np.sinh(y) * select(upper, -1.0, 1.0)
+
+
+def log_gamma_half_ratio(a: float) -> float:
+    """ln(Gamma(a + 1/2) / Gamma(a)) [-] for a > 0, to 1e-14.
+
+    For a >= 20 its asymptotic series, 1/2 ln a - 1/(8 a) + 1/(192 a^3) - 1/(640 a^5) +
+    17/(14336 a^7) (the difference of two Stirling series; the next term is below 1e-15
+    there), because ``scipy.special.betaln(a, 1/2)`` loses up to 1e-10 for a of 1e4 to
+    1e6; below, ln Gamma(1/2) - ``betaln(a, 1/2)``.
+    """
+    if a >= 20.0:
+        return 0.5 * math.log(a) - 1 / (8 * a) + 1 / (192 * a**3) - 1 / (640 * a**5) + 17 / (14336 * a**7)
+    return 0.5 * math.log(math.pi) - float(special.betaln(a, 0.5))
+
+
+def _quintic_hermite(y: np.ndarray, dy: np.ndarray, d2y: np.ndarray) -> np.ndarray:
+    """Coefficients, shape (6, intervals), of the quintic in s on [0, 1] of each interval
+    between consecutive knots that matches y and its first two derivatives (per unit s) at
+    both ends."""
+    a0, a1, a2 = y[:-1], dy[:-1], 0.5 * d2y[:-1]
+    jump = y[1:] - a0 - a1 - a2
+    slope = dy[1:] - a1 - 2.0 * a2
+    curve = 0.5 * d2y[1:] - a2
+    return np.stack([a0, a1, a2, 10.0 * jump - 4.0 * slope + curve, -15.0 * jump + 7.0 * slope - 2.0 * curve,
+                     6.0 * jump - 3.0 * slope + curve])
 
 
 def _scipy_frozen(kind: str, p: Mapping[str, Any]):
+    from scipy import stats
+
     if kind == "normal":
         return stats.norm(loc=p["mean"], scale=p["std"])
     if kind == "truncated_normal":
@@ -291,8 +425,7 @@ def parse_distribution(spec: Mapping[str, Any], where: str, allow_inf_values: bo
         if p["low"] == math.inf or p["high"] == -math.inf:
             raise _fail(f"{where}.low", "truncation bounds must leave a non-empty interval")
         a, b = (p["low"] - p["mean"]) / p["std"], (p["high"] - p["mean"]) / p["std"]
-        mass = stats.norm.sf(a) - stats.norm.sf(b) if a > 0 else stats.norm.cdf(b) - stats.norm.cdf(a)
-        if mass <= 1e-12:
+        if normal_mass(a, b) <= 1e-12:
             raise _fail(
                 where,
                 f"[low, high] holds no probability of the normal (mean {p['mean']:g}, std {p['std']:g})",

@@ -36,6 +36,9 @@ logger = logging.getLogger("pipeline.experiments")
 DOMAIN_COLUMNS: dict[str, str] = {"outside_data_range": "1", "outside_data_inputs": ""}
 #: The ranges of this block of comparison.json's ``data_domain`` are checked.
 COVERED = "covered"
+#: Up to this many inputs checked, the patterns of inputs outside are counted in a table of
+#: 2**bits entries (no sort); beyond, they are sorted out.
+PATTERN_TABLE_BITS = 12
 
 
 def resolve_data_domain(experiment: Experiment, comparison_path: str | os.PathLike | None) -> Experiment:
@@ -102,22 +105,44 @@ def flag_outside_data(cases: pd.DataFrame, data_domain: Mapping[str, Any]) -> pd
     A copy of ``cases`` with the two columns.
     """
     out = cases.copy()
-    n = len(out)
-    if not data_domain.get("found"):
-        out["outside_data_range"] = np.ones(n, dtype=bool)
-        out["outside_data_inputs"] = np.full(n, str(data_domain.get("reason") or "no test-data ranges"), dtype=object)
-        out["outside_data_inputs"] = out["outside_data_inputs"].astype("str")
-        return out
-    outside: dict[str, np.ndarray] = {}
-    for name, bounds in (data_domain.get("ranges") or {}).items():
-        if name in out.columns and isinstance(bounds, Mapping):
-            outside[name] = ~inside_range(out[name].to_numpy(float), bounds, name)
-    flagged = np.zeros(n, dtype=bool)
-    for mask in outside.values():
-        flagged |= mask
-    text = np.full(n, "", dtype=object)
-    for i in np.flatnonzero(flagged):
-        text[i] = ", ".join(name for name, mask in outside.items() if mask[i])
+    flagged, text = outside_data_flags({name: out[name] for name in out.columns}, len(out), data_domain)
     out["outside_data_range"] = flagged
     out["outside_data_inputs"] = pd.Series(text, index=out.index).astype("str")
     return out
+
+
+def outside_data_flags(cases: Mapping[str, Any], n: int, data_domain: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The flags of :func:`flag_outside_data` for ``n`` cases held as columns.
+
+    Parameters
+    ----------
+    cases : column name -> array of ``n`` values (the model's inputs, ``mach``).
+    n : number of cases.
+    data_domain : :attr:`Experiment.data_domain`.
+
+    Returns
+    -------
+    outside_data_range : bool array
+    outside_data_inputs : object array of str (the inputs outside, comma-separated).
+    """
+    if not data_domain.get("found"):
+        return np.ones(n, dtype=bool), np.full(n, str(data_domain.get("reason") or "no test-data ranges"), dtype=object)
+    outside: dict[str, np.ndarray] = {}
+    for name, bounds in (data_domain.get("ranges") or {}).items():
+        if name in cases and isinstance(bounds, Mapping):
+            outside[name] = ~inside_range(np.asarray(cases[name], dtype=float), bounds, name)
+    # Each case's inputs outside as a bit pattern, and one text per pattern present.
+    pattern = np.zeros(n, dtype=np.int64)
+    for bit, mask in enumerate(outside.values()):
+        pattern |= mask.astype(np.int64) << bit
+    if len(outside) <= PATTERN_TABLE_BITS:
+        counts = np.bincount(pattern, minlength=1)
+        present = np.flatnonzero(counts)
+        position = np.zeros(counts.size, dtype=np.intp)
+        position[present] = np.arange(present.size)
+        index = position[pattern]
+    else:
+        present, index = np.unique(pattern, return_inverse=True)
+    texts = np.array([", ".join(name for bit, name in enumerate(outside) if code >> bit & 1)
+                      for code in present.tolist()], dtype=object)
+    return pattern != 0, texts[index]

@@ -48,20 +48,18 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 from scipy import special
 from scipy.stats import qmc
 
-from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
 from pipeline import io
-from pipeline.experiments.domain import DOMAIN_COLUMNS, flag_outside_data
+from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
+from pipeline.experiments.domain import DOMAIN_COLUMNS, flag_outside_data, outside_data_flags
 from pipeline.experiments.fields import FIELDS, field_spec
 from pipeline.experiments.loading import load_experiment
 from pipeline.experiments.model_form import DEFAULT_COMPARISON_PATH
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import check_case_count, correlation_matrix
-from pipeline.physics.conditions import column_units, dimensionless_inputs
+from pipeline.physics.conditions import column_units, dimensionless_columns, dimensionless_inputs
 
 #: Rows per block (and per Parquet row group). Part of the definition of the Monte Carlo
 #: and Sobol' streams: changing it changes the Monte Carlo numbers.
@@ -147,31 +145,64 @@ def copula(u: np.ndarray, correlation: np.ndarray) -> np.ndarray:
     return special.ndtr(z @ lower.T)
 
 
-def _transform(experiment: Experiment, u: np.ndarray, start: int) -> pd.DataFrame:
-    """Map a block of uniforms to the sampled inputs (columns of ``cases.parquet``)."""
+def sampled_columns(experiment: Experiment, u: np.ndarray, start: int) -> dict[str, np.ndarray]:
+    """Map a block of uniforms to the sampled inputs, as columns of ``cases.parquet``.
+
+    Parameters
+    ----------
+    experiment : a validated :class:`Experiment`.
+    u : ndarray, shape (rows, d): uniforms on [0, 1), one column per dispersed input in
+        :attr:`Experiment.dispersed` order [-].
+    start : case_id of the first row.
+
+    Returns
+    -------
+    dict
+        Column name -> array of ``rows`` values (``parachute_type``: an object array of
+        one str, read-only), in the order of :func:`sample_blocks`' frames.
+    """
     rows = u.shape[0]
     dispersed = experiment.dispersed
+    scores = {path: u[:, j] for j, path in enumerate(dispersed)}
     if experiment.correlations:
         names = sorted({n for a, b, _ in experiment.correlations for n in (a, b)}, key=dispersed.index)
-        idx = [dispersed.index(name) for name in names]
-        u = u.copy()
-        u[:, idx] = copula(u[:, idx], correlation_matrix(experiment.correlations, names))
+        mixed = copula(u[:, [dispersed.index(name) for name in names]],
+                       correlation_matrix(experiment.correlations, names))
+        scores.update((name, mixed[:, j]) for j, name in enumerate(names))
     columns: dict[str, np.ndarray] = {"case_id": np.arange(start, start + rows, dtype=np.int64)}
     if experiment.parachute_type is not None:
-        columns["parachute_type"] = np.full(rows, experiment.parachute_type, dtype=object)
+        # one type for every case: a view of it, not rows copies of a pointer
+        columns["parachute_type"] = np.broadcast_to(np.array(experiment.parachute_type, dtype=object), (rows,))
     for path, value in experiment.inputs.items():
         column = field_spec(path).column
         if isinstance(value, Distribution):
-            columns[column] = value.ppf(u[:, dispersed.index(path)])
+            columns[column] = value.ppf(scores[path])
         else:
             columns[column] = np.full(rows, float(value))
         if path == "parachute.d0_m" and "parachute.line_length_m" not in experiment.inputs:
             columns["line_length_m"] = columns["d0_m"]  # L_s = D_0, per case [1]
     for key, value in experiment.numerics.items():
         columns[key] = np.full(rows, float(value))
+    return columns
+
+
+def complete_columns(experiment: Experiment, columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Sampled inputs (:func:`sampled_columns`) to complete cases, as columns: the derived
+    quantities and the model's inputs (:func:`pipeline.physics.conditions.dimensionless_columns`),
+    then the flags of the cases outside the test data
+    (:func:`pipeline.experiments.domain.outside_data_flags`)."""
+    out = dimensionless_columns(columns, source=experiment.source)
+    rows = len(out["case_id"])
+    out["outside_data_range"], out["outside_data_inputs"] = outside_data_flags(out, rows, experiment.data_domain)
+    return out
+
+
+def _frame(columns: dict[str, np.ndarray]) -> pd.DataFrame:
+    """A block of columns as a DataFrame, text columns as pandas' str."""
     frame = pd.DataFrame(columns)
-    if "parachute_type" in frame:
-        frame["parachute_type"] = frame["parachute_type"].astype("str")
+    for name in ("parachute_type", "outside_data_inputs"):
+        if name in frame:
+            frame[name] = frame[name].astype("str")
     return frame
 
 
@@ -191,11 +222,16 @@ def sample_blocks(experiment: Experiment, n: int | None = None, seed: int | None
         input in its unit under its column name (``altitude_m``, ``mach``, ...), and
         ``rtol``, ``atol``, ``t_max``.
     """
+    for columns in _sampled_blocks(experiment, n, seed):
+        yield _frame(columns)
+
+
+def _sampled_blocks(experiment: Experiment, n: int | None, seed: int | None) -> Iterator[dict[str, np.ndarray]]:
     experiment = experiment.with_sampling(n=n, seed=seed)
     d = len(experiment.dispersed)
     start = 0
     for u in uniform_blocks(experiment.method, experiment.n, d, experiment.seed):
-        yield _transform(experiment, u, start)
+        yield sampled_columns(experiment, u, start)
         start += u.shape[0]
 
 
@@ -204,12 +240,20 @@ def sample(experiment: Experiment, n: int | None = None, seed: int | None = None
     return pd.concat(list(sample_blocks(experiment, n, seed)), ignore_index=True)
 
 
+def case_column_blocks(experiment: Experiment, n: int | None = None,
+                       seed: int | None = None) -> Iterator[dict[str, np.ndarray]]:
+    """Blocks of complete cases as columns (:func:`complete_columns`), of
+    :data:`BLOCK_SIZE` rows."""
+    for columns in _sampled_blocks(experiment, n, seed):
+        yield complete_columns(experiment, columns)
+
+
 def case_blocks(experiment: Experiment, n: int | None = None, seed: int | None = None) -> Iterator[pd.DataFrame]:
     """Blocks of complete cases: the sampled inputs, the derived dimensional
     quantities and the model's dimensionless inputs
     (:func:`pipeline.physics.conditions.dimensionless_inputs`)."""
-    for block in sample_blocks(experiment, n, seed):
-        yield complete_cases(experiment, block)
+    for columns in case_column_blocks(experiment, n, seed):
+        yield _frame(columns)
 
 
 def complete_cases(experiment: Experiment, block: pd.DataFrame) -> pd.DataFrame:
@@ -238,11 +282,12 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
                 seed: int | None = None) -> int:
     """Write the complete cases to Parquet, one row group per block, atomically.
 
-    The schema metadata holds ``units`` (column -> unit, JSON; ``""`` for the text column
-    ``parachute_type``) and ``experiment`` (the resolved experiment, JSON), as
-    :func:`pipeline.io.write_parquet` writes them, so
+    The schema metadata holds ``units`` (column -> unit, JSON; ``""`` for the text columns
+    ``parachute_type`` and ``outside_data_inputs``) and ``experiment`` (the resolved
+    experiment, JSON), as :func:`pipeline.io.write_parquet` writes them, so
     :func:`pipeline.io.read_parquet_metadata` reads them back; each field also carries
-    its ``unit`` (:func:`pipeline.io.schema_with_units`).
+    its ``unit`` (:func:`pipeline.io.schema_with_units`). A block is encoded and written
+    while the next is computed (:class:`pipeline.io.ParquetBlockWriter`).
 
     Returns
     -------
@@ -252,15 +297,14 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
     rows = 0
     with io.atomic_path(path) as tmp:
         writer = None
-        schema = None
         try:
-            for block in case_blocks(experiment):
-                table = pa.Table.from_pandas(block, preserve_index=False)
-                if schema is None:
-                    schema = io.schema_with_units(table.schema, case_units(list(block.columns)))
+            for columns in case_column_blocks(experiment):
+                table = io.arrow_table(columns)
+                if writer is None:
+                    schema = io.schema_with_units(table.schema, case_units(list(columns)))
                     schema = schema.with_metadata({**schema.metadata, b"experiment": experiment.to_json().encode()})
-                    writer = pq.ParquetWriter(tmp, schema, use_dictionary=io.dictionary_columns(schema))
-                writer.write_table(table.cast(schema), row_group_size=BLOCK_SIZE)
+                    writer = io.ParquetBlockWriter(tmp, schema)
+                writer.write(table, row_group_size=BLOCK_SIZE)
                 rows += table.num_rows
         finally:
             if writer is not None:
@@ -278,7 +322,7 @@ def cases_from_uniforms(experiment: Experiment, u: np.ndarray, independent: bool
     if independent and experiment.correlations:
         experiment = dataclasses.replace(experiment, correlations=())
     u = np.clip(np.asarray(u, dtype=float), U_MIN, U_MAX)
-    return complete_cases(experiment, _transform(experiment, u, 0))
+    return _frame(complete_columns(experiment, sampled_columns(experiment, u, 0)))
 
 
 def run_sample(

@@ -34,6 +34,7 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -156,22 +157,42 @@ def deployment_conditions(
     }
 
 
-def _table_c_d(types: pd.Series, mach: np.ndarray) -> np.ndarray:
+def _type_rows(types: np.ndarray) -> list[tuple[str, np.ndarray | slice]]:
+    """(parachute type, its rows) for each type among ``types``; one slice of every row
+    when all cases have the same type (the sampled experiments: no masks to build)."""
+    types = np.asarray(types, dtype=object)
+    if types.size == 0:
+        return []
+    first = types[0]
+    if (types == first).all():
+        return [(str(first), slice(None))]
+    return [(str(kind), types == kind) for kind in dict.fromkeys(types.tolist())]
+
+
+def _table_c_d(groups: list[tuple[str, np.ndarray | slice]], mach: np.ndarray) -> np.ndarray:
     """The drag table's C_D of each case, on the table's own area basis."""
     out = np.empty(len(mach))
-    for kind in pd.unique(types):
-        rows = (types == kind).to_numpy()
-        out[rows] = np.asarray(drag_coefficient(str(kind), mach[rows]), dtype=float)
+    for kind, rows in groups:
+        out[rows] = np.asarray(drag_coefficient(kind, mach[rows]), dtype=float)
     return out
 
 
-def case_drag_coefficient(types: pd.Series, mach: np.ndarray, rp_over_d0: np.ndarray,
+def _case_c_d(groups: list[tuple[str, np.ndarray | slice]], mach: np.ndarray, rp_over_d0,
+              c_d_factor) -> np.ndarray:
+    rp_over_d0 = np.broadcast_to(np.asarray(rp_over_d0, dtype=float), mach.shape)
+    out = np.empty(len(mach))
+    for kind, rows in groups:
+        out[rows] = projected_area_drag_coefficient(kind, mach[rows], rp_over_d0[rows])
+    return out * np.asarray(c_d_factor, dtype=float)
+
+
+def case_drag_coefficient(types, mach: np.ndarray, rp_over_d0: np.ndarray,
                           c_d_factor: np.ndarray) -> np.ndarray:
     """C_D of each case on its own projected area pi R_p^2 (the C_D rule ``mach_table``).
 
     Parameters
     ----------
-    types : parachute type of each case.
+    types : parachute type of each case (array-like of str).
     mach : Mach number [-].
     rp_over_d0 : R_p / D_0 [-].
     c_d_factor : multiplies the table's C_D [-].
@@ -180,19 +201,15 @@ def case_drag_coefficient(types: pd.Series, mach: np.ndarray, rp_over_d0: np.nda
     -------
     numpy.ndarray: C_D = C_D0(type, M) S_0 / (pi R_p^2) x ``c_d_factor`` [-].
     """
-    rp_over_d0 = np.broadcast_to(np.asarray(rp_over_d0, dtype=float), mach.shape)
-    out = np.empty(len(mach))
-    for kind in pd.unique(types):
-        rows = (types == kind).to_numpy()
-        out[rows] = projected_area_drag_coefficient(str(kind), mach[rows], rp_over_d0[rows])
-    return out * np.asarray(c_d_factor, dtype=float)
+    return _case_c_d(_type_rows(types), mach, rp_over_d0, c_d_factor)
 
 
-def _refuse(mask: np.ndarray, cases: pd.DataFrame, source: str | None, what: str, values: np.ndarray) -> None:
+def _refuse(mask: np.ndarray, cases: Mapping[str, np.ndarray], source: str | None, what: str,
+            values: np.ndarray) -> None:
     if not np.any(mask):
         return
     first = int(np.flatnonzero(mask)[0])
-    case_id = int(cases["case_id"].iloc[first]) if "case_id" in cases else first
+    case_id = int(cases["case_id"][first]) if "case_id" in cases else first
     prefix = f"{source}: " if source else ""
     raise InputError(
         f"{prefix}{what} in {int(mask.sum())} of {mask.size} cases of this block "
@@ -224,7 +241,7 @@ def dimensionless_inputs(cases: pd.DataFrame, source: str | None = None) -> pd.D
         ``velocity_m_s`` or ``mach``, ``density_kg_m3`` [kg/m^3], ``sound_speed_m_s``
         [m/s], ``temperature_K`` [K], ``pressure_Pa`` [Pa], ``dynamic_pressure_Pa`` [Pa],
         ``rp_m`` [m], ``sp_m2`` [m^2], ``c_d_table``, ``k_f``), then :data:`MODEL_INPUTS`
-        and the numerics columns present.
+        and the numerics columns present; on the index of ``cases``.
 
     Raises
     ------
@@ -232,57 +249,88 @@ def dimensionless_inputs(cases: pd.DataFrame, source: str | None = None) -> pd.D
         Cases outside the model's domain: x0 <= 1 + pi/2 (lines too short for the
         cone-sphere at full inflation), k_p > k_t or k_c > k_p (dimensionless input).
     """
-    out = cases.copy()
-    if "altitude_m" in out.columns:
-        air = deployment_conditions(
-            out["altitude_m"].to_numpy(float),
-            mach=out["mach"].to_numpy(float) if "mach" in out else None,
-            velocity_m_s=out["velocity_m_s"].to_numpy(float) if "velocity_m_s" in out else None,
-            density_factor=out["density_factor"].to_numpy(float),
-        )
-        for key, value in air.items():
-            out[key] = value
-        d0 = out["d0_m"].to_numpy(float)
-        rp = out["rp_over_d0"].to_numpy(float) * d0
-        rho = air["density_kg_m3"]
-        out["rp_m"] = rp
-        out["sp_m2"] = np.pi * rp**2
-        out["c_d_table"] = _table_c_d(out["parachute_type"], air["mach"])
-        k_f = mass_ratio(out["forebody_mass_kg"].to_numpy(float), rho, rp)
-        k_p = mass_ratio(out["parachute_mass_kg"].to_numpy(float), rho, rp)
-        out["k_f"] = k_f
-        out["k_t"] = k_f + k_p
-        out["k_p"] = k_p
-        out["k_c"] = k_p * out["canopy_mass_fraction"].to_numpy(float)
-        out["c_d"] = case_drag_coefficient(out["parachute_type"], air["mach"], out["rp_over_d0"].to_numpy(float),
-                                           out["c_d_factor"].to_numpy(float))
-        out["c_r"] = out["c_r_over_c_d"].to_numpy(float) * out["c_d"].to_numpy(float)
-        out["froude"] = froude_number(air["velocity_m_s"], rp)
-        out["x0"] = (out["line_length_m"].to_numpy(float) + 0.5 * d0) / rp
-        out["gamma0"] = np.radians(out["trajectory_angle_deg"].to_numpy(float))
-        x0 = out["x0"].to_numpy(float)
-        _refuse(~(x0 > X0_MIN), out, source,
-                "parachute.line_length_m: x0 = (L_s + R_0)/R_p must exceed 1 + pi/2 (the cone-sphere "
-                "must exist at full inflation)", x0)
+    given = {name: cases[name].to_numpy() for name in cases.columns}
+    out = dimensionless_columns(given, source)
+    # the columns passed through keep their pandas dtype (text stays str)
+    return pd.DataFrame({name: cases[name] if value is given.get(name) else value for name, value in out.items()},
+                        index=cases.index)
+
+
+def dimensionless_columns(cases: Mapping[str, np.ndarray], source: str | None = None) -> dict[str, np.ndarray]:
+    """:func:`dimensionless_inputs` on a block of cases held as columns.
+
+    Parameters
+    ----------
+    cases : column name -> 1-d array, every array of one length (the sampled inputs).
+    source : str, optional
+        Experiment file named in error messages.
+
+    Returns
+    -------
+    dict
+        The columns of :func:`dimensionless_inputs`, in its order; the given arrays are
+        passed through, not copied.
+    """
+    out = dict(cases)
+    if "altitude_m" in out:
+        _add_dimensional(out, source)
     else:
-        k_p = out["k_p"].to_numpy(float)
-        k_t = out["k_t"].to_numpy(float)
-        _refuse(k_p > k_t, out, source, "dimensionless.k_p: k_p exceeds k_t (k_f = k_t - k_p < 0)", k_p)
-        if "k_c" not in out:
-            out["k_c"] = k_p * out["canopy_mass_fraction"].to_numpy(float)
-        else:
-            _refuse(out["k_c"].to_numpy(float) > k_p, out, source, "dimensionless.k_c: k_c exceeds k_p",
-                    out["k_c"].to_numpy(float))
-        if "c_d" not in out:
-            mach = out["mach"].to_numpy(float)
-            rp_over_d0 = out["rp_over_d0"].to_numpy(float) if "rp_over_d0" in out else PAPER_RP_OVER_D0
-            out["c_d_table"] = _table_c_d(out["parachute_type"], mach)
-            out["c_d"] = case_drag_coefficient(out["parachute_type"], mach, rp_over_d0,
-                                               out["c_d_factor"].to_numpy(float))
-        if "c_r" not in out:
-            out["c_r"] = out["c_r_over_c_d"].to_numpy(float) * out["c_d"].to_numpy(float)
+        _add_dimensionless(out, source)
     first = [c for c in ("case_id", "parachute_type") if c in out]
     tail = [*MODEL_INPUTS, *[c for c in NUMERICS_INPUTS if c in out]]
-    derived = [c for c in DERIVED_UNITS if c in out and c not in cases.columns]
-    inputs = [c for c in cases.columns if c not in first and c not in tail]
-    return out[first + inputs + derived + tail]
+    derived = [c for c in DERIVED_UNITS if c in out and c not in cases]
+    inputs = [c for c in cases if c not in first and c not in tail]
+    return {c: out[c] for c in first + inputs + derived + tail}
+
+
+def _add_dimensional(out: dict[str, np.ndarray], source: str | None) -> None:
+    """The derived quantities and the model's inputs of dimensional cases, added to ``out``."""
+    air = deployment_conditions(
+        np.asarray(out["altitude_m"], dtype=float),
+        mach=np.asarray(out["mach"], dtype=float) if "mach" in out else None,
+        velocity_m_s=np.asarray(out["velocity_m_s"], dtype=float) if "velocity_m_s" in out else None,
+        density_factor=np.asarray(out["density_factor"], dtype=float),
+    )
+    out.update(air)
+    d0 = np.asarray(out["d0_m"], dtype=float)
+    rp_over_d0 = np.asarray(out["rp_over_d0"], dtype=float)
+    rp = rp_over_d0 * d0
+    rho = air["density_kg_m3"]
+    groups = _type_rows(out["parachute_type"])
+    out["rp_m"] = rp
+    out["sp_m2"] = np.pi * rp**2
+    out["c_d_table"] = _table_c_d(groups, air["mach"])
+    k_f = mass_ratio(out["forebody_mass_kg"], rho, rp)
+    k_p = mass_ratio(out["parachute_mass_kg"], rho, rp)
+    out["k_f"] = k_f
+    out["k_t"] = k_f + k_p
+    out["k_p"] = k_p
+    out["k_c"] = k_p * np.asarray(out["canopy_mass_fraction"], dtype=float)
+    out["c_d"] = _case_c_d(groups, air["mach"], rp_over_d0, np.asarray(out["c_d_factor"], dtype=float))
+    out["c_r"] = np.asarray(out["c_r_over_c_d"], dtype=float) * out["c_d"]
+    out["froude"] = froude_number(air["velocity_m_s"], rp)
+    out["x0"] = (np.asarray(out["line_length_m"], dtype=float) + 0.5 * d0) / rp
+    out["gamma0"] = np.radians(np.asarray(out["trajectory_angle_deg"], dtype=float))
+    _refuse(~(out["x0"] > X0_MIN), out, source,
+            "parachute.line_length_m: x0 = (L_s + R_0)/R_p must exceed 1 + pi/2 (the cone-sphere "
+            "must exist at full inflation)", out["x0"])
+
+
+def _add_dimensionless(out: dict[str, np.ndarray], source: str | None) -> None:
+    """The model's inputs of dimensionless cases that are not given, added to ``out``."""
+    k_p = np.asarray(out["k_p"], dtype=float)
+    k_t = np.asarray(out["k_t"], dtype=float)
+    _refuse(k_p > k_t, out, source, "dimensionless.k_p: k_p exceeds k_t (k_f = k_t - k_p < 0)", k_p)
+    if "k_c" not in out:
+        out["k_c"] = k_p * np.asarray(out["canopy_mass_fraction"], dtype=float)
+    else:
+        k_c = np.asarray(out["k_c"], dtype=float)
+        _refuse(k_c > k_p, out, source, "dimensionless.k_c: k_c exceeds k_p", k_c)
+    if "c_d" not in out:
+        mach = np.asarray(out["mach"], dtype=float)
+        rp_over_d0 = np.asarray(out["rp_over_d0"], dtype=float) if "rp_over_d0" in out else PAPER_RP_OVER_D0
+        groups = _type_rows(out["parachute_type"])
+        out["c_d_table"] = _table_c_d(groups, mach)
+        out["c_d"] = _case_c_d(groups, mach, rp_over_d0, np.asarray(out["c_d_factor"], dtype=float))
+    if "c_r" not in out:
+        out["c_r"] = np.asarray(out["c_r_over_c_d"], dtype=float) * np.asarray(out["c_d"], dtype=float)

@@ -194,29 +194,135 @@ def test_log_student_t_inverse_cdf_is_scipys_t():
 
 
 def test_fast_inverse_cdfs_give_scipys_bits():
-    # normal, truncated normal (every tail case) and log-Student-t skip scipy.stats' call
-    # overhead; their numbers must stay those of the frozen scipy distributions
+    # the kinds whose inverse CDF is scipy.stats' formula written out (without its call
+    # overhead): their numbers must stay those of the frozen scipy distributions
     from pipeline.experiments.distributions import U_MAX, U_MIN, parse_distribution
 
     rng = np.random.default_rng(5)
     u = np.concatenate([rng.random(20000), [0.0, U_MIN, 0.5, U_MAX, 1.0]])
     specs = [
         {"dist": "normal", "mean": 42700.0, "std": 1000.0},
+        {"dist": "uniform", "low": 0.4, "high": 0.6},
+        {"dist": "log_uniform", "low": 0.05, "high": 500.0},
+        {"dist": "triangular", "low": 0.2, "mode": 0.25, "high": 0.3},
+        {"dist": "triangular", "low": 1.0, "mode": 1.0, "high": 4.0},
+        {"dist": "lognormal", "median": 2.0, "sigma_log": 0.3},
+    ]
+    for spec in specs:
+        d = parse_distribution(spec, "test")
+        reference = d._frozen.ppf(np.clip(u, U_MIN, U_MAX))
+        np.testing.assert_array_equal(d.ppf(u), reference, err_msg=str(spec))
+
+
+def test_truncated_normal_and_log_student_t_agree_with_scipy():
+    # these two take faster routes than scipy.stats (one Phi^-1 per value; a table of the
+    # Student-t quantile): equal to scipy.stats to 1e-12 over the whole range
+    from pipeline.experiments.distributions import U_MAX, U_MIN, parse_distribution
+
+    rng = np.random.default_rng(5)
+    tails = np.exp(rng.uniform(math.log(1e-12), math.log(0.5), 20000))
+    u = np.concatenate([rng.random(20000), tails, 1.0 - tails, [1e-12, 0.5, 1 - 1e-12, 0.0, U_MIN, U_MAX, 1.0]])
+    specs = [
         {"dist": "truncated_normal", "mean": 14.1, "std": 0.42, "low": 12.8, "high": 15.4},
         {"dist": "truncated_normal", "mean": 0.0, "std": 1.0, "low": 0.5, "high": 3.0},
         {"dist": "truncated_normal", "mean": 0.0, "std": 1.0, "low": -3.0, "high": -0.2},
         {"dist": "truncated_normal", "mean": 1.0, "std": 0.2, "high": 1.1},
         {"dist": "truncated_normal", "mean": 1.0, "std": 0.2, "low": 1.0},
+        {"dist": "truncated_normal", "mean": 0.8, "std": 0.02, "low": 0.0},
         {"dist": "log_student_t", "median": 1.05, "sigma_log": 0.12, "df": 9.0},
         {"dist": "log_student_t", "median": 0.9, "sigma_log": 0.05, "df": 4.0},
+        {"dist": "log_student_t", "median": 1.2, "sigma_log": 0.3, "df": 7.0},
+        {"dist": "log_student_t", "median": 1.0, "sigma_log": 0.3, "df": 0.5},
     ]
     for spec in specs:
         d = parse_distribution(spec, "test")
-        clipped = np.clip(u, U_MIN, U_MAX)
-        reference = d._frozen.ppf(clipped)
-        if d.kind == "log_student_t":
-            reference = np.exp(reference)
-        np.testing.assert_array_equal(d.ppf(u), reference, err_msg=str(spec))
+        reference = d._frozen.ppf(np.clip(u, U_MIN, U_MAX))
+        with np.errstate(over="ignore"):  # df = 0.5 reaches exp(1e24) in its tails
+            if d.kind == "log_student_t":
+                reference = np.exp(reference)
+            np.testing.assert_allclose(d.ppf(u), reference, rtol=1e-12, atol=0.0, err_msg=str(spec))
+
+
+@pytest.mark.parametrize("df", [1.0, 1.5, 2.0, 3.0, 4.0, 7.0, 9.0, 30.0, 1e3, 1e6, 1e10])
+def test_student_t_quantile_table_is_scipys_quantile(df):
+    # t itself, relative to max(1, |t|): from the median (t = 0) out to p = 2**-53,
+    # where t reaches 3e15 for df = 1
+    from scipy import special
+
+    from pipeline.experiments.distributions import U_MAX, U_MIN, StudentTQuantile
+
+    rng = np.random.default_rng(8)
+    tails = np.exp(rng.uniform(math.log(U_MIN), math.log(0.5), 50000))
+    u = np.concatenate([rng.random(50000), tails, 1.0 - tails, 0.5 + rng.uniform(-1e-6, 1e-6, 1000),
+                        [U_MIN, 0.5, U_MAX]])
+    if df == 4.0:
+        # stdtrit's closed form for df = 4 cancels near the median (it gives 0 within 1e-8
+        # of it): the same closed form in extended precision instead, away from the median
+        # where even that cancels
+        u = u[np.abs(u - 0.5) > 1e-3]
+        p = u.astype(np.longdouble)
+        alpha = 4 * p * (1 - p)
+        q = np.cos(np.arccos(np.sqrt(alpha)) / 3) / np.sqrt(alpha)
+        reference = (np.sign(p - 0.5) * 2 * np.sqrt(q - 1)).astype(float)
+        tolerance = 1e-11  # the table's knots are stdtrit's
+    else:
+        reference = special.stdtrit(df, u)
+        tolerance = 1e-13
+    got = StudentTQuantile(df)(u)
+    assert np.all(np.abs(got - reference) <= tolerance * np.maximum(1.0, np.abs(reference))), df
+    assert StudentTQuantile(df)(np.array([0.5]))[0] == 0.0
+    assert np.all(np.diff(StudentTQuantile(df)(np.linspace(U_MIN, U_MAX, 100001))) >= 0)
+
+
+def test_student_t_quantile_table_refuses_df_below_one():
+    from pipeline.experiments.distributions import StudentTQuantile
+
+    with pytest.raises(ValueError, match="df"):
+        StudentTQuantile(0.5)
+
+
+def test_inverse_cdfs_do_not_depend_on_the_array_they_are_computed_in():
+    # a value's bits are its own, whatever the length of the block around it and its
+    # place in it: what keeps the cases the same whatever the block or chunk size
+    specs = [
+        {"dist": "normal", "mean": 3.0, "std": 2.0},
+        {"dist": "truncated_normal", "mean": 14.1, "std": 0.42, "low": 12.8, "high": 15.4},
+        {"dist": "truncated_normal", "mean": 0.8, "std": 0.02, "low": 0.0},
+        {"dist": "uniform", "low": -2.0, "high": 5.0},
+        {"dist": "log_uniform", "low": 0.05, "high": 500.0},
+        {"dist": "triangular", "low": 1.0, "mode": 1.5, "high": 4.0},
+        {"dist": "lognormal", "median": 2.0, "sigma_log": 0.3},
+        {"dist": "log_student_t", "median": 1.05, "sigma_log": 0.12, "df": 9.0},
+        {"dist": "discrete", "values": [30.0, 10.0, 20.0], "weights": [0.5, 0.2, 0.3]},
+    ]
+    u = np.random.default_rng(4).random(1037)
+    for spec in specs:
+        d = parse_distribution(spec, "t")
+        whole = d.ppf(u)
+        pieces = np.concatenate([d.ppf(u[:5]), d.ppf(u[5:518]), d.ppf(u[518:1030]), d.ppf(u[1030:])])
+        one_by_one = np.array([d.ppf(u[i:i + 1])[0] for i in range(0, u.size, 7)])
+        np.testing.assert_array_equal(whole, pieces, err_msg=str(spec))
+        np.testing.assert_array_equal(whole[::7], one_by_one, err_msg=str(spec))
+        np.testing.assert_array_equal(whole[::3], d.ppf(u[::3]), err_msg=str(spec))  # strided input
+
+
+def test_truncated_normal_keeps_the_far_tail_of_a_one_sided_truncation():
+    # Above the median of a normal truncated below, P(X > x) = (1 - u) P(X > low) / ...:
+    # the quantile is the normal's inverse survival function of (1 - u) times the mass.
+    from pipeline.experiments.distributions import truncated_normal_ppf
+
+    u = 1.0 - np.exp(np.linspace(math.log(1e-15), math.log(0.4), 2000))
+    tail = 1.0 - u  # exactly
+    for a in (-20.0, -2.0, 0.0, 3.0):
+        expected = stats.norm.isf(tail * stats.norm.sf(a))
+        np.testing.assert_allclose(truncated_normal_ppf(u, a, math.inf), expected, rtol=1e-13)
+        # and the lower tail of one truncated above, by symmetry
+        np.testing.assert_allclose(truncated_normal_ppf(tail, -math.inf, -a), -expected, rtol=1e-13)
+    # every value inside [a, b], the ends included
+    u = np.concatenate([np.random.default_rng(3).random(10000), [2.0**-53, 0.5, 1 - 2.0**-53]])
+    for a, b in ((-3.0, 3.0), (0.0, 1e-3), (5.0, 7.0), (-7.0, -5.0), (-1.0, math.inf)):
+        x = truncated_normal_ppf(u, a, b)
+        assert np.all((x >= a) & (x <= b))
 
 
 def test_copula_gives_scipy_stats_bits():
