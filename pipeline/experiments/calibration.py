@@ -22,7 +22,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from scipy import stats
+from scipy import special
 
 from pipeline.contracts.calibration import Calibration
 from pipeline.experiments.distributions import Distribution, parse_distribution
@@ -96,7 +96,7 @@ def resolve_calibration(
             notes.append(f"{calibration_path} gives an interval of zero width for {key}: "
                          f"c_r_over_c_d = {value:g}, not dispersed")
         else:
-            std = (ci.upper - ci.lower) / (2.0 * float(stats.norm.ppf(0.975)))
+            std = (ci.upper - ci.lower) / (2.0 * float(special.ndtri(0.975)))  # z of 97.5 %
             dist = parse_distribution(
                 {"dist": "truncated_normal", "mean": value, "std": std, "low": 0.0},
                 f"{calibration_path}: {key}",

@@ -111,7 +111,8 @@ def flag_outside_data(cases: pd.DataFrame, data_domain: Mapping[str, Any]) -> pd
     return out
 
 
-def outside_data_flags(cases: Mapping[str, Any], n: int, data_domain: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+def outside_data_flags(cases: Mapping[str, Any], n: int,
+                       data_domain: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """The flags of :func:`flag_outside_data` for ``n`` cases held as columns.
 
     Parameters

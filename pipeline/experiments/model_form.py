@@ -62,8 +62,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
-from scipy import stats
+from scipy import special
 
 from pipeline.errors import InputError
 from pipeline.experiments.calibration import experiment_c_d_rule
@@ -71,7 +70,7 @@ from pipeline.experiments.distributions import Distribution, parse_distribution
 from pipeline.experiments.fields import field_error, field_spec, parse_integer
 from pipeline.experiments.schema import Experiment
 from pipeline.io import read_json_object
-from pipeline.physics.conditions import dimensionless_inputs
+from pipeline.physics.conditions import dimensionless_columns
 
 #: Where the compare stage writes its residuals.
 DEFAULT_COMPARISON_PATH = os.path.join("metrics", "comparison.json")
@@ -155,13 +154,14 @@ def _statistics(comparison: Mapping, path: Path, keys: tuple[str, ...]) -> dict[
 
 def nominal_k_t(experiment: Experiment) -> float:
     """k_t [-] of the experiment's nominal case: every input at its median."""
-    row: dict[str, Any] = {"case_id": [0], "parachute_type": [experiment.parachute_type]}
+    row: dict[str, Any] = {"case_id": np.zeros(1, dtype=np.int64),
+                           "parachute_type": np.array([experiment.parachute_type], dtype=object)}
     for p, value in experiment.inputs.items():
         if p.startswith("model_form."):
             continue
-        row[field_spec(p).column] = [value.median() if isinstance(value, Distribution) else float(value)]
+        row[field_spec(p).column] = np.array([value.median() if isinstance(value, Distribution) else float(value)])
     row.setdefault("line_length_m", row.get("d0_m"))
-    return float(dimensionless_inputs(pd.DataFrame(row), source=experiment.source)["k_t"].iloc[0])
+    return float(dimensionless_columns(row, source=experiment.source)["k_t"][0])
 
 
 def _regime(settings: ModelFormSettings, comparison: Mapping, base: str, experiment: Experiment) -> tuple[str, str]:
@@ -266,5 +266,6 @@ def predictive_log_interval(residuals: np.ndarray, coverage: float) -> tuple[flo
     distribution puts around a new residual (with every bias credited) [1]."""
     r = np.asarray(residuals, dtype=float)
     n = r.size
-    half = float(stats.t.ppf(0.5 * (1.0 + coverage), n - 1)) * float(r.std(ddof=1)) * math.sqrt(1.0 + 1.0 / n)
+    t = float(special.stdtrit(n - 1, 0.5 * (1.0 + coverage)))  # scipy.stats.t.ppf's own function
+    half = t * float(r.std(ddof=1)) * math.sqrt(1.0 + 1.0 / n)
     return float(r.mean()) - half, float(r.mean()) + half

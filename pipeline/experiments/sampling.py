@@ -43,11 +43,14 @@ from __future__ import annotations
 import dataclasses
 import os
 import warnings
+from collections import deque
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 from scipy import special
 from scipy.stats import qmc
 
@@ -286,8 +289,9 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
     ``parachute_type`` and ``outside_data_inputs``) and ``experiment`` (the resolved
     experiment, JSON), as :func:`pipeline.io.write_parquet` writes them, so
     :func:`pipeline.io.read_parquet_metadata` reads them back; each field also carries
-    its ``unit`` (:func:`pipeline.io.schema_with_units`). A block is encoded and written
-    while the next is computed (:class:`pipeline.io.ParquetBlockWriter`).
+    its ``unit`` (:func:`pipeline.io.schema_with_units`). Blocks are computed on
+    threads (:func:`case_tables`) and each is encoded and written while the next ones are
+    computed (:class:`pipeline.io.ParquetBlockWriter`).
 
     Returns
     -------
@@ -298,10 +302,9 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
     with io.atomic_path(path) as tmp:
         writer = None
         try:
-            for columns in case_column_blocks(experiment):
-                table = io.arrow_table(columns)
+            for table in case_tables(experiment):
                 if writer is None:
-                    schema = io.schema_with_units(table.schema, case_units(list(columns)))
+                    schema = io.schema_with_units(table.schema, case_units(table.column_names))
                     schema = schema.with_metadata({**schema.metadata, b"experiment": experiment.to_json().encode()})
                     writer = io.ParquetBlockWriter(tmp, schema)
                 writer.write(table, row_group_size=BLOCK_SIZE)
@@ -310,6 +313,32 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
             if writer is not None:
                 writer.close()
     return rows
+
+
+def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[pa.Table]:
+    """The blocks of :func:`case_column_blocks` as pyarrow Tables, in order, computed on
+    ``threads`` threads (default: one per CPU the process may use).
+
+    The uniforms are drawn here, block after block (a Sobol' engine has a state); each
+    block is then a pure function of its uniforms and its first case_id, so the tables do
+    not depend on the number of threads. numpy and scipy.special release the GIL in their
+    loops, which is where the time goes. At most ``threads`` + 1 blocks are in hand.
+    """
+    threads = threads or len(os.sched_getaffinity(0))
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
+        pending: deque[Future] = deque()
+        start = 0
+        for u in uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed):
+            pending.append(pool.submit(_case_table, experiment, u, start))
+            start += u.shape[0]
+            if len(pending) > threads:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+
+
+def _case_table(experiment: Experiment, u: np.ndarray, start: int) -> pa.Table:
+    return io.arrow_table(complete_columns(experiment, sampled_columns(experiment, u, start)))
 
 
 def cases_from_uniforms(experiment: Experiment, u: np.ndarray, independent: bool = False) -> pd.DataFrame:
