@@ -56,13 +56,13 @@ from scipy.stats import qmc
 
 from pipeline import io
 from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
-from pipeline.experiments.domain import DOMAIN_COLUMNS, flag_outside_data, outside_data_flags
+from pipeline.experiments.domain import DOMAIN_COLUMNS, outside_data_flags
 from pipeline.experiments.fields import FIELDS, field_spec
 from pipeline.experiments.loading import load_experiment
 from pipeline.experiments.model_form import DEFAULT_COMPARISON_PATH
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import check_case_count, correlation_matrix
-from pipeline.physics.conditions import column_units, dimensionless_columns, dimensionless_inputs
+from pipeline.physics.conditions import column_units, dimensionless_columns
 
 #: Rows per block (and per Parquet row group). Part of the definition of the Monte Carlo
 #: and Sobol' streams: changing it changes the Monte Carlo numbers.
@@ -243,27 +243,12 @@ def sample(experiment: Experiment, n: int | None = None, seed: int | None = None
     return pd.concat(list(sample_blocks(experiment, n, seed)), ignore_index=True)
 
 
-def case_column_blocks(experiment: Experiment, n: int | None = None,
-                       seed: int | None = None) -> Iterator[dict[str, np.ndarray]]:
-    """Blocks of complete cases as columns (:func:`complete_columns`), of
-    :data:`BLOCK_SIZE` rows."""
-    for columns in _sampled_blocks(experiment, n, seed):
-        yield complete_columns(experiment, columns)
-
-
 def case_blocks(experiment: Experiment, n: int | None = None, seed: int | None = None) -> Iterator[pd.DataFrame]:
-    """Blocks of complete cases: the sampled inputs, the derived dimensional
-    quantities and the model's dimensionless inputs
-    (:func:`pipeline.physics.conditions.dimensionless_inputs`)."""
-    for columns in case_column_blocks(experiment, n, seed):
-        yield _frame(columns)
-
-
-def complete_cases(experiment: Experiment, block: pd.DataFrame) -> pd.DataFrame:
-    """Sampled inputs to complete cases: the derived quantities and the model's inputs
-    (:func:`pipeline.physics.conditions.dimensionless_inputs`), then the flags of the
-    cases outside the test data (:func:`pipeline.experiments.domain.flag_outside_data`)."""
-    return flag_outside_data(dimensionless_inputs(block, source=experiment.source), experiment.data_domain)
+    """Blocks of complete cases (:func:`complete_columns`): the sampled inputs, the
+    derived dimensional quantities, the model's dimensionless inputs
+    (:func:`pipeline.physics.conditions.dimensionless_inputs`) and the flags."""
+    for columns in _sampled_blocks(experiment, n, seed):
+        yield _frame(complete_columns(experiment, columns))
 
 
 def build_cases(experiment: Experiment, n: int | None = None, seed: int | None = None) -> pd.DataFrame:
@@ -316,7 +301,7 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
 
 
 def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[pa.Table]:
-    """The blocks of :func:`case_column_blocks` as pyarrow Tables, in order, computed on
+    """The blocks of :func:`case_blocks` as pyarrow Tables, in order, computed on
     ``threads`` threads (default: one per CPU the process may use).
 
     The uniforms are drawn here, block after block (a Sobol' engine has a state); each
@@ -324,7 +309,7 @@ def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[
     not depend on the number of threads. numpy and scipy.special release the GIL in their
     loops, which is where the time goes. At most ``threads`` + 1 blocks are in hand.
     """
-    threads = threads or len(os.sched_getaffinity(0))
+    threads = threads or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
         pending: deque[Future] = deque()
         start = 0
