@@ -18,34 +18,25 @@ different machines or runs are not comparable: compare within one run.
 from __future__ import annotations
 
 import argparse
-import re
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_montecarlo import ROOT, run  # noqa: E402  (a stage as a process under /usr/bin/time -v)
+
 CALIBRATION = "metrics/calibration.json"
 COMPARISON = "metrics/comparison.json"
 
 
 def stage_run(experiment: str, out: Path, n: int) -> tuple[float, float | None]:
-    """One ``python -m pipeline sample`` process; returns (wall [s], peak RSS [MB])."""
+    """One ``python -m pipeline sample`` process, after removing its output; returns
+    (wall [s], peak RSS [MB]) and prints them."""
     shutil.rmtree(out, ignore_errors=True)
-    cmd = [sys.executable, "-m", "pipeline", "sample", "--experiment", experiment, "--out", str(out),
-           "--n", str(n), "--calibration", CALIBRATION, "--comparison", COMPARISON]
-    timer = shutil.which("time") or ("/usr/bin/time" if Path("/usr/bin/time").exists() else None)
-    if timer:
-        cmd = [timer, "-v", *cmd]
-    start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    if proc.returncode:
-        sys.stderr.write(proc.stdout + proc.stderr)
-        raise SystemExit(f"sample failed ({proc.returncode})")
-    match = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)
-    return wall, int(match.group(1)) / 1024 if match else None
+    return run("sample", ["sample", "--experiment", experiment, "--out", str(out), "--n", str(n),
+                          "--calibration", CALIBRATION, "--comparison", COMPARISON])
 
 
 def interpreter_start() -> float:
@@ -123,7 +114,6 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(args.out)
     if args.parts:
-        sys.path.insert(0, str(ROOT))
         for name, seconds in parts(args.experiment, out / "parts", args.n).items():
             print(f"{name} {seconds:.6f}")
         return

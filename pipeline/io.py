@@ -164,7 +164,8 @@ def arrow_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
 def _arrow_array(values: np.ndarray) -> pa.Array:
     if values.dtype != object:
         return pa.array(values)
-    if values.size and (values == values[0]).all():  # one text repeated (a type, a reason)
+    # one text repeated (a type, a reason); stride 0: a view of one value
+    if values.size and (values.strides == (0,) or (values == values[0]).all()):
         return pa.repeat(pa.scalar(values[0], pa.large_string()), values.size)
     return pa.array(values, type=pa.large_string())
 

@@ -274,14 +274,14 @@ class StudentTQuantile:
     """The quantile function of the Student-t with ``df`` >= 1 degrees of freedom, by table.
 
     ``scipy.special.stdtrit`` (which ``scipy.stats.t.ppf`` calls) costs about 0.3 us a
-    value; this costs about 25 ns and agrees with it to 1e-13 (relative, or absolute where
+    value; this costs about 30 ns and agrees with it to 1e-13 (relative, or absolute where
     |t| < 1; tested for df from 1 to 1e10). With p = min(u, 1 - u) and
     r = sqrt(-2 ln(2 p)) (0 at the median; about the normal score |z| in the tails), the
     function y(r) = asinh(t(p)) is smooth on the whole range [0, r(U_MIN)]: t itself near
     the median, nearly linear in r^2 in the tails, where t grows as p^(-1/df). It is
     interpolated by quintic Hermite polynomials on :data:`STUDENT_T_INTERVALS` equal
     intervals of r, from y, dy/dr and d2y/dr2 at the knots (t from ``stdtrit``, its
-    derivatives from the density), and t = -+ sinh(y) by the symmetry t(1 - p) = -t(p).
+    derivatives from the density); t = sinh(y), and t(1 - p) = -t(p) gives the upper half.
 
     Parameters
     ----------
@@ -310,8 +310,7 @@ class StudentTQuantile:
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
         """The quantiles [-] at probabilities ``u`` in [U_MIN, U_MAX]."""
-        upper = u > 0.5
-        p = select(upper, 1.0 - u, u)
+        p = np.minimum(u, 1.0 - u)  # exact: 1 - u is, for u >= 1/2
         x = np.sqrt(-2.0 * np.log(2.0 * p)) / self.step
         i = np.minimum(x.astype(np.intp), STUDENT_T_INTERVALS - 1)
         s = x - i
@@ -319,7 +318,7 @@ class StudentTQuantile:
         y = c[5].take(i)
         for k in (4, 3, 2, 1, 0):
             y = y * s + c[k].take(i)
-        return np.sinh(y) * select(upper, -1.0, 1.0)
+        return np.copysign(np.sinh(y), u - 0.5)
 
 
 def log_gamma_half_ratio(a: float) -> float:

@@ -164,7 +164,7 @@ def _type_rows(types: np.ndarray) -> list[tuple[str, np.ndarray | slice]]:
     if types.size == 0:
         return []
     first = types[0]
-    if (types == first).all():
+    if types.strides == (0,) or (types == first).all():  # stride 0: a view of one value
         return [(str(first), slice(None))]
     return [(str(kind), types == kind) for kind in dict.fromkeys(types.tolist())]
 
