@@ -22,13 +22,15 @@ import logging
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from pipeline.experiments.schema import Experiment
 from pipeline.io import read_json_object
+
+if TYPE_CHECKING:  # pandas is imported by the function on DataFrames, when it runs
+    import pandas as pd
 
 logger = logging.getLogger("pipeline.experiments")
 
@@ -104,6 +106,8 @@ def flag_outside_data(cases: pd.DataFrame, data_domain: Mapping[str, Any]) -> pd
     -------
     A copy of ``cases`` with the two columns.
     """
+    import pandas as pd
+
     out = cases.copy()
     flagged, text = outside_data_flags({name: out[name] for name in out.columns}, len(out), data_domain)
     out["outside_data_range"] = flagged

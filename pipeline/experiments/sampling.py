@@ -47,9 +47,9 @@ from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 from scipy import special
 from scipy.stats import qmc
@@ -63,6 +63,9 @@ from pipeline.experiments.model_form import DEFAULT_COMPARISON_PATH
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import check_case_count, correlation_matrix
 from pipeline.physics.conditions import column_units, dimensionless_columns
+
+if TYPE_CHECKING:  # pandas is imported by the functions that return DataFrames, when they run
+    import pandas as pd
 
 #: Rows per block (and per Parquet row group). Part of the definition of the Monte Carlo
 #: and Sobol' streams: changing it changes the Monte Carlo numbers.
@@ -202,6 +205,8 @@ def complete_columns(experiment: Experiment, columns: dict[str, np.ndarray]) -> 
 
 def _frame(columns: dict[str, np.ndarray]) -> pd.DataFrame:
     """A block of columns as a DataFrame, text columns as pandas' str."""
+    import pandas as pd
+
     frame = pd.DataFrame(columns)
     for name in ("parachute_type", "outside_data_inputs"):
         if name in frame:
@@ -240,6 +245,8 @@ def _sampled_blocks(experiment: Experiment, n: int | None, seed: int | None) -> 
 
 def sample(experiment: Experiment, n: int | None = None, seed: int | None = None) -> pd.DataFrame:
     """All sampled inputs as one DataFrame; see :func:`sample_blocks`."""
+    import pandas as pd
+
     return pd.concat(list(sample_blocks(experiment, n, seed)), ignore_index=True)
 
 
@@ -253,6 +260,8 @@ def case_blocks(experiment: Experiment, n: int | None = None, seed: int | None =
 
 def build_cases(experiment: Experiment, n: int | None = None, seed: int | None = None) -> pd.DataFrame:
     """All complete cases as one DataFrame; see :func:`case_blocks`."""
+    import pandas as pd
+
     return pd.concat(list(case_blocks(experiment, n, seed)), ignore_index=True)
 
 

@@ -35,14 +35,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.coefficients import drag_coefficient, projected_area_drag_coefficient
 from pipeline.errors import InputError
 from pipeline.model.inputs import MODEL_INPUT_UNITS, MODEL_INPUTS, NUMERICS_INPUTS, PAPER_RP_OVER_D0
 from pipeline.physics.atmosphere import atmosphere
+
+if TYPE_CHECKING:  # pandas is imported by the functions on DataFrames, when they run
+    import pandas as pd
 
 #: Standard gravity [m/s^2].
 G0 = 9.80665
@@ -249,6 +252,8 @@ def dimensionless_inputs(cases: pd.DataFrame, source: str | None = None) -> pd.D
         Cases outside the model's domain: x0 <= 1 + pi/2 (lines too short for the
         cone-sphere at full inflation), k_p > k_t or k_c > k_p (dimensionless input).
     """
+    import pandas as pd
+
     given = {name: cases[name].to_numpy() for name in cases.columns}
     out = dimensionless_columns(given, source)
     # the columns passed through keep their pandas dtype (text stays str)
