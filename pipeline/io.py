@@ -1,4 +1,6 @@
-"""Atomic writes, so that a failed or killed stage never leaves a file that looks valid.
+"""Atomic writes, so that a failed or killed stage never leaves a file that looks valid,
+and the Parquet files of the stages: units in the schema, tables of numpy columns, row
+groups written on a thread.
 
 Every output is written to a temporary sibling and renamed into place (``os.replace`` is
 atomic on POSIX within one file system).

@@ -319,10 +319,15 @@ def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[
     loops, which is where the time goes. At most ``threads`` + 1 blocks are in hand.
     """
     threads = threads or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    blocks = uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed)
+    first = next(blocks)
+    # The first block alone: it fills the caches that the others then only read (the drag
+    # table, the quantile tables).
+    yield _case_table(experiment, first, 0)
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
         pending: deque[Future] = deque()
-        start = 0
-        for u in uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed):
+        start = first.shape[0]
+        for u in blocks:
             pending.append(pool.submit(_case_table, experiment, u, start))
             start += u.shape[0]
             if len(pending) > threads:
