@@ -274,6 +274,17 @@ def test_student_t_quantile_table_is_scipys_quantile(df):
     assert np.all(np.diff(StudentTQuantile(df)(np.linspace(U_MIN, U_MAX, 100001))) >= 0)
 
 
+@pytest.mark.parametrize("a", [1, 2, 5, 19, 20, 21, 50, 500, 5000, 50000, 500000])
+def test_log_gamma_half_ratio_is_the_product_formula(a):
+    # Gamma(a + 1/2) / Gamma(a) = (sqrt(pi) / 2) prod_{k=1}^{a-1} (1 + 1/(2k)) for integer a,
+    # summed exactly in logs (math.fsum)
+    from pipeline.experiments.distributions import log_gamma_half_ratio
+
+    exact = math.fsum([math.log(math.sqrt(math.pi) / 2), *(math.log1p(0.5 / k) for k in range(1, a))])
+    assert log_gamma_half_ratio(float(a)) == pytest.approx(exact, rel=0, abs=1e-14)
+    assert log_gamma_half_ratio(0.5) == pytest.approx(-0.5 * math.log(math.pi), rel=1e-15)
+
+
 def test_student_t_quantile_table_refuses_df_below_one():
     from pipeline.experiments.distributions import StudentTQuantile
 
