@@ -178,9 +178,9 @@ DENSE_P = np.array(
 
 # The band values of a step from its force samples at theta = 0, 1/4, 1/2, 3/4, 1: the
 # quartic through them, f(theta) = f0 + theta (a1 + theta (a2 + theta (a3 + theta a4))),
-# a_j = sum_k QUARTIC[j, k] f_k (the inverse of the nodes' Vandermonde matrix), within
-# about 1e-7 of the peak force of the model on the dense output (checked by a test),
-# four hundredths of a band bin, at a fifth of the cost of the model at every point.
+# a_j = sum_k QUARTIC[j, k] f_k (the inverse of the nodes' Vandermonde matrix): within
+# 2e-8 of the peak force of the model on the dense output point by point (a test allows
+# 1e-6; a band bin is 1e-3 of the peak), at a fifth of the cost of the model there.
 QUARTIC = np.array([
     [1.0, 0.0, 0.0, 0.0, 0.0],
     [-25.0 / 3.0, 16.0, -12.0, 16.0 / 3.0, -1.0],
@@ -1649,8 +1649,8 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
     Band values are NaN where the case had ended; their evaluations are not counted in
     O_N_RHS, so that the results do not depend on the band grids. A band value is the
     quartic through the force samples of the step that holds its point (f_x at theta =
-    0, 1/4, 1/2, 3/4, 1 on its dense output: within about 1e-7 of the peak of the model
-    point by point), or the model on the dense output in a step cut at an event or
+    0, 1/4, 1/2, 3/4, 1 on its dense output: within 2e-8 of the peak of the model point
+    by point), or the model on the dense output in a step cut at an event or
     where the lines go slack.
 
     Returns the status code (ST_*) of the opening.
