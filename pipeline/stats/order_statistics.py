@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
 
 from pipeline.errors import InputError
 
@@ -85,6 +84,10 @@ def confidence_of_rank(n: int, p: float, rank_from_top: int = 1) -> float:
         raise InputError(f"rank_from_top: expected an integer >= 1, got {rank_from_top!r}")
     if r > n:
         return 0.0
+    # Imported here: scipy.stats takes 0.45 s to load, which every stage that reads an
+    # experiment would pay at start for a function that only some of them call.
+    from scipy import stats
+
     return float(stats.binom.sf(r - 1, n, 1.0 - p))
 
 
@@ -114,6 +117,8 @@ def tolerance_upper_index(n: int, p: float, confidence: float) -> int | None:
     # P(Binom(n, p) <= k - 1) = P(Binom(n, 1 - p) >= n - k + 1): with r = n - k + 1 the
     # confidence falls as r grows, so the largest admissible r gives the smallest k.
     # binom.ppf gives a first guess; the exact sf decides (ppf can be off by one).
+    from scipy import stats  # see confidence_of_rank
+
     r = int(stats.binom.ppf(1.0 - confidence, n, 1.0 - p))
     r = min(max(r, 1), n)
     while r > 1 and confidence_of_rank(n, p, r) < confidence:
