@@ -3,7 +3,9 @@
 Usage:  python benchmarks/bench_model.py [--n 100000] [--n-scipy 200] [--rtol 1e-8] [--repeat 3]
 
 Prints the batch rate on one thread and on all threads (best of --repeat runs, the thread
-counts alternating, so that a shared machine's load falls on both alike), where the time
+counts alternating, so that a shared machine's load falls on both alike) of the kernel on
+its parameter matrix (``run_kernel``) and of ``inflate_batch`` (the same, with the
+DataFrames in and out, serial pandas work), where the time
 of a case goes (accepted steps, right-hand-side evaluations; the kernel's vector parts on
 their own: a Dormand-Prince step of LANES cases side by side, ``lane_step``, and its
 ordinary bookkeeping, ``lane_advance``, per case-step and per right-hand side; one scalar
@@ -33,7 +35,7 @@ from pipeline.model import (
     inflate_batch_history,
     kernel,
 )
-from pipeline.model.api import batch_parameters
+from pipeline.model.api import batch_parameters, run_kernel
 from tests.reference_model import solve_reference
 
 
@@ -152,14 +154,20 @@ def main() -> None:
 
     cases = dgb_family(args.n)
     inflate_batch(cases.iloc[:16], rtol=args.rtol, atol=args.atol)  # compile or load cache
+    params = np.ascontiguousarray(batch_parameters(cases, rtol=args.rtol, atol=args.atol))
     threads = numba.config.NUMBA_NUM_THREADS
-    seconds = {1: math.inf, threads: math.inf}
+    # (what, thread count) -> best seconds: the kernel on its parameter matrix, and
+    # inflate_batch with its DataFrames in and out (serial pandas work on either side)
+    seconds = {(what, n): math.inf for what in ("kernel", "inflate_batch") for n in (1, threads)}
     for _ in range(args.repeat):
-        for n_threads, best in seconds.items():
+        for what, n_threads in seconds:
             numba.set_num_threads(n_threads)
             start = time.perf_counter()
-            result = inflate_batch(cases, rtol=args.rtol, atol=args.atol)
-            seconds[n_threads] = min(best, time.perf_counter() - start)
+            if what == "kernel":
+                run_kernel(params)
+            else:
+                result = inflate_batch(cases, rtol=args.rtol, atol=args.atol)
+            seconds[what, n_threads] = min(seconds[what, n_threads], time.perf_counter() - start)
     numba.set_num_threads(1)
     rhs_ns = rhs_nanoseconds(cases.iloc[:2000], args.rtol, args.atol, args.repeat)
     step_ns, advance_ns = lane_nanoseconds(cases, args.rtol, args.atol, args.repeat)
@@ -171,29 +179,33 @@ def main() -> None:
     for row in sample.to_dict("records"):
         solve_reference(row, rtol=args.rtol, atol=args.atol, method="RK45", peak=False)
     scipy_per_case = (time.perf_counter() - start) / len(sample)
-    numba_per_case = seconds[1] / args.n
+    kernel_per_case = seconds["kernel", 1] / args.n
+    api_per_case = seconds["inflate_batch", 1] / args.n
     steps = result["n_steps"].mean()
     evaluations = result["n_rhs"].mean()
 
     print(f"cases: {args.n} (statuses {counts}), rtol {args.rtol:g}, atol {args.atol:g}")
     print(f"mean accepted steps per case: {steps:.1f}, rejected {result['n_rejected'].mean():.2f}, "
           f"right-hand sides {evaluations:.0f}")
-    print(f"inflate_batch, 1 thread:  {1 / numba_per_case:12,.0f} cases/s  "
-          f"({1e6 * numba_per_case:.2f} us/case, {1e9 * numba_per_case / steps:.0f} ns/step)")
-    print(f"inflate_batch, {threads} threads: {args.n / seconds[threads]:12,.0f} cases/s  "
-          f"(x{seconds[1] / seconds[threads]:.2f})")
+    for what, per_case in (("kernel", kernel_per_case), ("inflate_batch", api_per_case)):
+        print(f"{what + ',':14s} 1 thread:  {1 / per_case:10,.0f} cases/s  ({1e6 * per_case:.2f} "
+              f"us/case, {1e9 * per_case / steps:.0f} ns/step); {threads} threads: "
+              f"{args.n / seconds[what, threads]:10,.0f} cases/s "
+              f"(x{seconds[what, 1] / seconds[what, threads]:.2f})")
     tried = steps + result["n_rejected"].mean()  # steps computed, accepted or not
     vector_us = tried * (step_ns + advance_ns) / 1e3
     print(f"one scalar right-hand side alone: {rhs_ns:.1f} ns")
     print(f"lane_step per case-step ({kernel.LANES} lanes): {step_ns:.1f} ns, "
           f"{step_ns / 7:.1f} ns per right-hand side (6 stages, the middle); lane_advance "
           f"{advance_ns:.1f} ns")
-    print(f"per case: vector parts {vector_us:.2f} us ({vector_us / (1e6 * numba_per_case):.0%}), "
-          f"scalar side {1e6 * numba_per_case - vector_us:.2f} us (events, peak search, "
-          f"starts and ends, the lane loop)")
+    print(f"per case (kernel): vector parts {vector_us:.2f} us "
+          f"({vector_us / (1e6 * kernel_per_case):.0%}), scalar side "
+          f"{1e6 * kernel_per_case - vector_us:.2f} us (events, peak search, starts and ends, "
+          f"the lane loop)")
     print(f"scipy solve_ivp RK45:     {1 / scipy_per_case:12,.0f} cases/s  "
           f"({1e6 * scipy_per_case:.0f} us/case, {len(sample)} cases, no peak search)")
-    print(f"speed-up per case, one thread: x{scipy_per_case / numba_per_case:.0f}")
+    print(f"speed-up per case, one thread: kernel x{scipy_per_case / kernel_per_case:.0f}, "
+          f"inflate_batch x{scipy_per_case / api_per_case:.0f}")
     if not math.isfinite(scipy_per_case):
         raise SystemExit(1)
 
