@@ -760,23 +760,12 @@ def _dense_component(y, q, i, theta):
 
 
 @njit(inline="always", **STEP_JIT_OPTIONS)
-def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values, forces):
-    """values[j] = f_x at t* = axis[j] * scale in the step [t, t + h] for lo <= j < hi:
-    the quartic through the step's force samples ``forces`` (see W_FORCES) where they are
-    all finite; else the bits of :func:`model_rhs` at :func:`_dense_eval`'s state. Loops
-    without calls or branches, which compile to vector instructions."""
+def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values):
+    """values[j] = f_x at t* = axis[j] * scale on the dense output of the step [t, t + h]
+    for lo <= j < hi: the bits of :func:`model_rhs` at :func:`_dense_eval`'s state, in
+    loops without calls or branches, which compile to vector instructions."""
     points = axis[lo:hi]
     out = values[lo:hi]
-    f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
-    if _samples_finite(forces):
-        a1 = Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4
-        a2 = Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4
-        a3 = Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4
-        a4 = Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4
-        for j in range(points.shape[0]):
-            theta = (points[j] * scale - t) / h
-            out[j] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
-        return
     if held:
         _, inv_mass = held_constants(p[P_K_C], p[P_B_X], mu_t)
         for j in range(points.shape[0]):
@@ -796,12 +785,10 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
 
 
 @njit(inline="always", **STEP_JIT_OPTIONS)
-def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values,
-                  forces):
-    """f_x at the band grid points axis[i] * scale (t*) from i_grid up to t_end, in the
-    step [t, t + h] (phase ``held``, force samples ``forces``: :func:`_band_forces`),
-    into values[i]; points below zero are skipped (they record nothing). Returns the
-    next grid index."""
+def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values):
+    """f_x at the band grid points axis[i] * scale (t*) from i_grid up to t_end, on the
+    dense output of the step [t, t + h] (phase ``held``), into values[i]; points below
+    zero are skipped (they record nothing). Returns the next grid index."""
     n = axis.shape[0]
     while i_grid < n and axis[i_grid] * scale < 0.0:
         i_grid += 1
@@ -809,9 +796,22 @@ def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held
     while end < n and axis[end] * scale <= t_end:
         end += 1
     if end > i_grid:
-        _band_forces(axis, scale, i_grid, end, t, h, y, q, p, mu_t, inv_fr2, held, values,
-                     forces)
+        _band_forces(axis, scale, i_grid, end, t, h, y, q, p, mu_t, inv_fr2, held, values)
     return end
+
+
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _interpolate_forces(axis, scale, i_grid, t, h, t_end, f0, a1, a2, a3, a4, values):
+    """As :func:`_record_force`, from the quartic f0 + theta (a1 + theta (a2 + theta (a3 +
+    theta a4))) of the step's force samples (QUARTIC)."""
+    n = axis.shape[0]
+    while i_grid < n and axis[i_grid] * scale < 0.0:
+        i_grid += 1
+    while i_grid < n and axis[i_grid] * scale <= t_end:
+        theta = (axis[i_grid] * scale - t) / h
+        values[i_grid] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
+        i_grid += 1
+    return i_grid
 
 
 @njit(inline="always", **JIT_OPTIONS)
@@ -849,30 +849,46 @@ def _keep_step(cursor, steps, t, h, t_end, held, y, q, forces):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _replay_grid(steps, n_kept, axis, scale, values, p, mu_t, inv_fr2):
-    """f_x at axis[i] * scale (t*) in the kept steps, into values[i]: points below zero
-    and after the last step are left alone."""
-    i_grid = 0
-    for s in range(n_kept):
-        kept = steps[s]
-        i_grid = _record_force(axis, scale, i_grid, kept[STEP_TIMES, 0], kept[STEP_TIMES, 1],
-                               kept[STEP_TIMES, 2], kept[STEP_Y], kept[STEP_Q:STEP_Q + 4], p,
-                               mu_t, inv_fr2, kept[STEP_TIMES, 3] == PHASE_HELD, values,
-                               kept[STEP_FORCES])
-        if i_grid == axis.shape[0]:
-            break
-
-
-@njit(**STEP_JIT_OPTIONS)
 def _replay_bands(steps, n_kept, p, mu_t, inv_fr2, t_inflation, grid_t_star, grid_time,
                   time_to_t_star, grid_t_normalized, fx_t_star, fx_time, fx_t_normalized):
-    """The band values of an ended case from its kept steps: on t*, on grid_time *
-    time_to_t_star, and (for a case that inflated) on t / t_i*."""
-    _replay_grid(steps, n_kept, grid_t_star, 1.0, fx_t_star, p, mu_t, inv_fr2)
-    _replay_grid(steps, n_kept, grid_time, time_to_t_star, fx_time, p, mu_t, inv_fr2)
-    if math.isfinite(t_inflation):
-        _replay_grid(steps, n_kept, grid_t_normalized, t_inflation, fx_t_normalized, p, mu_t,
-                     inv_fr2)
+    """The band values of an ended case from its kept steps, in one walk over them: on
+    t*, on grid_time * time_to_t_star, and (for a case that inflated) on t / t_i*. A
+    step's values come from the quartic through its force samples (its coefficients
+    computed once for the three grids), or from the model on its dense output point by
+    point where the samples are not all finite."""
+    normalized = math.isfinite(t_inflation)
+    i_star, i_time, i_norm = 0, 0, 0
+    for s in range(n_kept):
+        kept = steps[s]
+        t, h, t_end = kept[STEP_TIMES, 0], kept[STEP_TIMES, 1], kept[STEP_TIMES, 2]
+        forces = kept[STEP_FORCES]
+        if _samples_finite(forces):
+            f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
+            a1 = Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4
+            a2 = Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4
+            a3 = Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4
+            a4 = Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4
+            i_star = _interpolate_forces(grid_t_star, 1.0, i_star, t, h, t_end, f0, a1, a2, a3,
+                                         a4, fx_t_star)
+            i_time = _interpolate_forces(grid_time, time_to_t_star, i_time, t, h, t_end, f0, a1,
+                                         a2, a3, a4, fx_time)
+            if normalized:
+                i_norm = _interpolate_forces(grid_t_normalized, t_inflation, i_norm, t, h, t_end,
+                                             f0, a1, a2, a3, a4, fx_t_normalized)
+        else:
+            held = kept[STEP_TIMES, 3] == PHASE_HELD
+            y = kept[STEP_Y]
+            q = kept[STEP_Q:STEP_Q + 4]
+            i_star = _record_force(grid_t_star, 1.0, i_star, t, h, t_end, y, q, p, mu_t,
+                                   inv_fr2, held, fx_t_star)
+            i_time = _record_force(grid_time, time_to_t_star, i_time, t, h, t_end, y, q, p,
+                                   mu_t, inv_fr2, held, fx_time)
+            if normalized:
+                i_norm = _record_force(grid_t_normalized, t_inflation, i_norm, t, h, t_end, y, q,
+                                       p, mu_t, inv_fr2, held, fx_t_normalized)
+        if (i_star == grid_t_star.shape[0] and i_time == grid_time.shape[0]
+                and (i_norm == grid_t_normalized.shape[0] or not normalized)):
+            break
 
 
 # ---------------------------------------------------------------------------------------
