@@ -1504,12 +1504,12 @@ def _start_held_phase(p, run, work):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, time_to_t_star,
-                 grid_t_normalized, fx_t_star, fx_time, fx_t_normalized, steps, out):
+def _step_finish(lanes, l, p, run, work, grid, hist, bands, steps, out):
     """The step that lane l computed for the case: rejected (a smaller step), or accepted
-    and cut at a terminal event inside it, its history, peak search and band values
-    recorded, the state advanced, and the next step size chosen (or the held phase
-    started at full inflation in the continued mode)."""
+    and cut at a terminal event inside it, its history and peak search recorded, the
+    step kept in ``steps`` for the band values (with ``bands``), the state advanced, and
+    the next step size chosen (or the held phase started at full inflation in the
+    continued mode)."""
     run[RS_N_RHS] += 6.0
     if _reject_step(run, lanes, l):
         return
@@ -1562,7 +1562,7 @@ def _step_finish(lanes, l, p, run, work, grid, hist, grid_t_star, grid_time, tim
                            run[RS_T_PREV], run[RS_H_PREV], work[20], work[11:15], p, mu_t,
                            inv_fr2, y_tmp, d_tmp)
     n_rhs += n_eval
-    if grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0:
+    if bands:
         _keep_step(work[BAND_CURSOR], steps, t, h, t_end, held, y, q, forces)
     run[RS_N_RHS] += n_rhs
 
@@ -1705,8 +1705,7 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
         lane_step(lanes)
         if bands:
             lane_quarter_forces(lanes)
-        _step_finish(lanes, 0, p, run, work, grid, hist, grid_t_star, grid_time, time_to_t_star,
-                     grid_t_normalized, fx_t_star, fx_time, fx_t_normalized, steps, out)
+        _step_finish(lanes, 0, p, run, work, grid, hist, bands, steps, out)
     status = _case_end(p, run, work, out)
     if bands and work[BAND_CURSOR, C_KEPT] >= 0.0:
         _replay_bands(steps, int(work[BAND_CURSOR, C_KEPT]), p, run[RS_MU_T], run[RS_INV_FR2],
@@ -1809,10 +1808,7 @@ def _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids, hists
         _lane_to_run(lanes, l, runs[l], works[l])
         if attention == ATTEND_FINISH:
             _step_finish(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
-                         grid_t_star, grid_time,
-                         time_to_t_star[c] if time_to_t_star.shape[0] > 0 else 1.0,
-                         grid_t_normalized, fx_t_star[l], fx_time[l], fx_t_normalized[l],
-                         steps[l], out[c])
+                         count_bands, steps[l], out[c])
     # Until lane l holds a case that takes a step: end the one that has ended, start the
     # next.
     while True:
@@ -1869,9 +1865,9 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
     :func:`integrate_on_grids`; time_to_t_star[i], force_scale[i] case i's) added to
     the counts_* histograms (int64[n_grid, n_edges + 2]).
 
-    ``steps_capacity``: the opening steps that a lane's buffer holds at first (for the
-    t / t_i grid); an opening that needs more doubles the buffers and is integrated
-    again (with the same results).
+    ``steps_capacity``: the steps that a lane's buffer holds at first (for the band
+    values); a case that needs more doubles the buffers and is integrated again (with the
+    same results).
     """
     lanes = np.zeros(N_LANE_ROWS * LANES)
     works = np.zeros((LANES, N_WORK, N_ROW))
@@ -1880,8 +1876,7 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
     fx_t_star = np.empty((LANES, grid_t_star.shape[0]))
     fx_time = np.empty((LANES, grid_time.shape[0]))
     fx_t_normalized = np.empty((LANES, grid_t_normalized.shape[0]))
-    rows = max(steps_capacity, 1) if grid_t_normalized.shape[0] > 0 else 1
-    steps = np.empty((LANES, rows, STEP_ROWS, N_STATE))
+    steps = np.empty((LANES, max(steps_capacity, 1) if count_bands else 1, STEP_ROWS, N_STATE))
     own_grids = grids.shape[0] > 1
     records = grids.shape[1] > 0 or count_bands
     next_case = lo
