@@ -8,6 +8,12 @@ the whole kernel here makes any edit invalidate the cache of every function that
 State (dimensionless, t* = t V0 / R_p):  y = (x_f, dx_f/dt*, r_c, dr_c/dt*, gamma).
 x_c is not a state: Eq. 6 is a holonomic constraint, x_f - x_c = f2(r_c).
 
+A batch is integrated LANES cases at a time, side by side (see "Lanes" below): the
+stages, error norm and dense output of a step, and the bookkeeping of an ordinary step,
+in loops over the lanes that compile to vector instructions; all that branches per case
+in scalar code with the same arithmetic, so that a case has the same bits in any lane,
+beside any cases, as on its own (:func:`integrate_on_grids`).
+
 References
 ----------
 .. [1] "A Simplified Dynamic Model of Parachute Inflation", J. Aircraft, 1974.
@@ -957,6 +963,12 @@ LANE_RUN_ROWS = (LN_T, LN_H, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, L
 N_LANE_RUN = len(LANE_RUN_ENTRIES)
 LANE_RUN_ENTRY = np.array(LANE_RUN_ENTRIES, dtype=np.int64)
 LANE_RUN_ROW = np.array(LANE_RUN_ROWS, dtype=np.int64)
+# The case's parameters (P_*) copied into lanes, and their rows.
+LANE_PARAM_SLOT = np.array([P_K_C, P_C_D, P_C_R, P_B_X, P_B_R, P_X0, P_RTOL, P_ATOL,
+                            P_R_COLLAPSE, P_U_STALL], dtype=np.int64)
+LANE_PARAM_ROW = np.array([LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_RTOL, LN_ATOL,
+                           LN_R_COLLAPSE, LN_U_STALL], dtype=np.int64)
+N_LANE_PARAMS = LANE_PARAM_SLOT.shape[0]
 
 
 
@@ -1165,21 +1177,13 @@ def _run_to_lane(lanes, l, p, run, work, fast):
             lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l] = work[11 + j, i]
     for e in range(N_LANE_RUN):
         lanes[LANE_RUN_ROW[e] * LANES + l] = run[LANE_RUN_ENTRY[e]]
+    for e in range(N_LANE_PARAMS):
+        lanes[LANE_PARAM_ROW[e] * LANES + l] = p[LANE_PARAM_SLOT[e]]
     lanes[LN_HELD * LANES + l] = run[RS_HELD]
-    lanes[LN_KC * LANES + l] = p[P_K_C]
-    lanes[LN_CD * LANES + l] = p[P_C_D]
-    lanes[LN_CR * LANES + l] = p[P_C_R]
-    lanes[LN_BX * LANES + l] = p[P_B_X]
-    lanes[LN_BR * LANES + l] = p[P_B_R]
-    lanes[LN_X0 * LANES + l] = p[P_X0]
     lanes[LN_MU_T * LANES + l] = run[RS_MU_T]
     lanes[LN_INV_FR2 * LANES + l] = run[RS_INV_FR2]
-    lanes[LN_RTOL * LANES + l] = p[P_RTOL]
-    lanes[LN_ATOL * LANES + l] = p[P_ATOL]
     lanes[LN_T_STOP * LANES + l] = run[RS_T_STOP]
     lanes[LN_MAX_STEPS * LANES + l] = float(int(p[P_MAX_STEPS]))
-    lanes[LN_R_COLLAPSE * LANES + l] = p[P_R_COLLAPSE]
-    lanes[LN_U_STALL * LANES + l] = p[P_U_STALL]
     lanes[LN_FAST * LANES + l] = 1.0 if fast else 0.0
     lanes[LN_HELD_MU * LANES + l], lanes[LN_HELD_INV_MASS * LANES + l] = held_constants(
         p[P_K_C], p[P_B_X], run[RS_MU_T])
@@ -1859,8 +1863,8 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
                     counts_t_normalized_force, count_bands, steps_capacity):
     """Integrate cases lo..hi-1 of ``params``, LANES at a time (:func:`lane_step`), each
     lane taking the next case as soon as its own ends: the results into out[i] and
-    status[i]; the history of case i on grids[i] into hists[i] (or on grids[0] into
-    hists[0] when they have one row: no history when that row is empty); with
+    status[i]; the history of case i on grids[i] into hists[i] (grids and hists have a
+    row per case, or one row with no points for no history); with
     ``count_bands``, the band values of every case (the grids of
     :func:`integrate_on_grids`; time_to_t_star[i], force_scale[i] case i's) added to
     the counts_* histograms (int64[n_grid, n_edges + 2]).
