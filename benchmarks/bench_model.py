@@ -1,6 +1,6 @@
 """Cases per second of inflate_batch against scipy's solve_ivp on the same equations.
 
-Usage:  python benchmarks/bench_model.py [--n 100000] [--n-scipy 200] [--rtol 1e-8] [--repeat 3]
+Usage:  python benchmarks/bench_model.py [--n 100000] [--n-scipy 200] [--rtol 1e-8] [--repeat 5]
 
 Prints the batch rate on one thread and on all threads (best of --repeat runs, the thread
 counts alternating, so that a shared machine's load falls on both alike) of the kernel on
@@ -149,7 +149,7 @@ def main() -> None:
     parser.add_argument("--n-scipy", type=int, default=200)
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--atol", type=float, default=DEFAULT_ATOL)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
 
     cases = dgb_family(args.n)
