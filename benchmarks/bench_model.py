@@ -125,7 +125,7 @@ def lane_nanoseconds(cases: pd.DataFrame, rtol: float, atol: float, repeat: int)
         kernel.rhs(work[15], p, run[kernel.RS_MU_T], run[kernel.RS_INV_FR2], work[0])
         run[kernel.RS_H] = 0.05
         run[kernel.RS_T_STOP] = 1e9
-        kernel._run_to_lane(lanes, lane, p, run, work, True)
+        kernel.load_lane(lanes, lane, p, run, work, True)
     best_step = best_advance = math.inf
     calls = 20_000
     _lane_passes(lanes.copy(), 1)

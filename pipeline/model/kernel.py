@@ -199,7 +199,6 @@ QUARTIC = np.array([
 
 # Step-size controller [3]: safety factor, bounds on the change per step.
 SAFETY, FACTOR_MIN, FACTOR_MAX = 0.9, 0.2, 10.0
-ERROR_EXPONENT = -1.0 / 5.0
 # SAFETY err^(-1/5) without a libm call (which keeps a loop over lanes from vectorising):
 # err clamped to [2^-18, 2^11] (beyond, the factor is clipped to FACTOR_MAX or FACTOR_MIN
 # anyway), scaled by powers of two into [1, 2), then x^(-1/5) there from its Chebyshev
@@ -1166,7 +1165,7 @@ def _lane_force_samples(lanes, l, forces):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _run_to_lane(lanes, l, p, run, work, fast):
+def load_lane(lanes, l, p, run, work, fast):
     """Lane l takes the case's state, first stage, previous step, run, coefficients and
     limits; ``fast``: whether lane_advance may take its ordinary steps."""
     for i in range(N_STATE):
@@ -1557,9 +1556,10 @@ def _step_finish(lanes, l, p, run, work, grid, hist, bands, steps, out):
     n_rhs += n_eval
     fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
     forces = work[W_FORCES]
-    _lane_force_samples(lanes, l, forces)
-    if theta_end != 1.0 or status != ST_RUNNING:
-        forces[0] = np.nan  # an event or slack lines in the step: the model point by point
+    if bands:
+        _lane_force_samples(lanes, l, forces)
+        if theta_end != 1.0 or status != ST_RUNNING:
+            forces[0] = np.nan  # an event or slack lines in the step: the model point by point
     (run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T], run[RS_BEST_F],
      n_eval) = _track_peak(run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T],
                            run[RS_BEST_F], theta_end, fx_new, fx_mid, t, h, y, q,
@@ -1705,7 +1705,7 @@ def integrate_on_grids(p, grid, out, hist, work, grid_t_star, grid_time, time_to
     lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
     bands = grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0
     while _step_ready(p, run):
-        _run_to_lane(lanes, 0, p, run, work, False)
+        load_lane(lanes, 0, p, run, work, False)
         lane_step(lanes)
         if bands:
             lane_quarter_forces(lanes)
@@ -1850,7 +1850,7 @@ def _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids, hists
                         counts_t_normalized_force)
         case_of[l] = -1
     if case_of[l] >= 0:
-        _run_to_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
+        load_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
     else:
         lanes[LN_ATTENTION * LANES + l] = ATTEND_FINISH
     return next_case
@@ -1955,23 +1955,16 @@ def integrate_batch_bands(params, grid_t_star, grid_time, time_to_t_star, grid_t
                         steps_capacity)
 
 
-@njit(parallel=True, **JIT_OPTIONS)
+@njit(**JIT_OPTIONS)
 def integrate_batch(params, out, status, n_blocks):
-    """Integrate every row of ``params`` (n, N_PARAMS) in parallel over blocks of cases.
+    """Integrate every row of ``params`` (n, N_PARAMS) in parallel over blocks of cases
+    (:func:`integrate_batch_history` without a history).
 
     Each case is independent and computed the same way whatever its lane, block or the
     thread count, so the results are bit-identical for any number of threads.
     """
-    n = params.shape[0]
-    grids = np.empty((1, 0))
-    hists = np.empty((1, 0, N_HIST))
-    no_axis = np.empty(0)
-    no_counts = np.zeros((0, 2), dtype=np.int64)
-    for block in prange(n_blocks):
-        lo, hi = _block_bounds(n, n_blocks, block)
-        integrate_cases(params, lo, hi, grids, hists, out, status, no_axis, no_axis, no_axis,
-                        no_axis, no_axis, no_axis, no_axis, no_counts, no_counts, no_counts,
-                        no_counts, False, 0)
+    integrate_batch_history(params, np.empty((1, 0)), out, status, np.empty((1, 0, N_HIST)),
+                            n_blocks)
 
 
 @njit(parallel=True, **JIT_OPTIONS)

@@ -172,7 +172,8 @@ def _sin_cos(x):
 def test_the_step_size_factor_is_safety_times_the_fifth_root():
     errs = np.concatenate([np.geomspace(2.0**-18, 2.0**11, 20001), 2.0 ** np.arange(-18, 12)])
     got = np.array([_factor(e) for e in errs])
-    np.testing.assert_allclose(got, k.SAFETY * errs**k.ERROR_EXPONENT, rtol=2e-11)
+    # Hairer et al.'s controller for a pair of order 4(5): 0.9 err^(-1/(4 + 1))
+    np.testing.assert_allclose(got, 0.9 * errs ** (-1.0 / 5.0), rtol=2e-11)
     # beyond the clamp, the factor of the nearer bound (the controller clips it anyway)
     assert _factor(1e-12) == _factor(2.0**-18) and _factor(1e9) == _factor(2.0**11)
     assert min(k.FACTOR_MAX, _factor(2.0**-18)) == k.FACTOR_MAX
