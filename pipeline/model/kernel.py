@@ -791,12 +791,10 @@ def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values
 
 @njit(inline="always", **STEP_JIT_OPTIONS)
 def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values):
-    """f_x at the band grid points axis[i] * scale (t*) from i_grid up to t_end, on the
-    dense output of the step [t, t + h] (phase ``held``), into values[i]; points below
-    zero are skipped (they record nothing). Returns the next grid index."""
+    """f_x at the band grid points axis[i] * scale (t*) from i_grid (no point below zero:
+    :func:`_first_point`) up to t_end, on the dense output of the step [t, t + h] (phase
+    ``held``), into values[i]. Returns the next grid index."""
     n = axis.shape[0]
-    while i_grid < n and axis[i_grid] * scale < 0.0:
-        i_grid += 1
     end = i_grid
     while end < n and axis[end] * scale <= t_end:
         end += 1
@@ -808,15 +806,28 @@ def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held
 @njit(inline="always", **STEP_JIT_OPTIONS)
 def _interpolate_forces(axis, scale, i_grid, t, h, t_end, f0, a1, a2, a3, a4, values):
     """As :func:`_record_force`, from the quartic f0 + theta (a1 + theta (a2 + theta (a3 +
-    theta a4))) of the step's force samples (QUARTIC)."""
+    theta a4))) of the step's force samples (QUARTIC), from i_grid on (no point below
+    zero: :func:`_first_point`). The points are found first, then evaluated in a loop
+    without branches, which compiles to vector instructions."""
     n = axis.shape[0]
-    while i_grid < n and axis[i_grid] * scale < 0.0:
-        i_grid += 1
-    while i_grid < n and axis[i_grid] * scale <= t_end:
-        theta = (axis[i_grid] * scale - t) / h
-        values[i_grid] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
-        i_grid += 1
-    return i_grid
+    end = i_grid
+    while end < n and axis[end] * scale <= t_end:
+        end += 1
+    inv_h = 1.0 / h
+    for i in range(i_grid, end):
+        theta = (axis[i] * scale - t) * inv_h
+        values[i] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
+    return end
+
+
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _first_point(axis, scale):
+    """The first band grid point at or after t* = 0 (axis[i] * scale), or past a
+    grid without one."""
+    i = 0
+    while i < axis.shape[0] and axis[i] * scale < 0.0:
+        i += 1
+    return i
 
 
 @njit(inline="always", **JIT_OPTIONS)
@@ -862,7 +873,9 @@ def _replay_bands(steps, n_kept, p, mu_t, inv_fr2, t_inflation, grid_t_star, gri
     computed once for the three grids), or from the model on its dense output point by
     point where the samples are not all finite."""
     normalized = math.isfinite(t_inflation)
-    i_star, i_time, i_norm = 0, 0, 0
+    i_star = _first_point(grid_t_star, 1.0)
+    i_time = _first_point(grid_time, time_to_t_star)
+    i_norm = _first_point(grid_t_normalized, t_inflation)
     for s in range(n_kept):
         kept = steps[s]
         t, h, t_end = kept[STEP_TIMES, 0], kept[STEP_TIMES, 1], kept[STEP_TIMES, 2]
@@ -1319,12 +1332,11 @@ def _unload_lane(lanes, l, work):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists, grid_t_star,
-                      grid_time, grid_t_normalized, steps):
+def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists):
     """The history inside the ordinary step that lane_advance just took in lane l (case
-    c, history row g), and the step kept for the band values (from the lane's
-    previous-step rows; the scratch rows of the previous step, work[20] and work[11:15],
-    serve as its copy until the lane hands its run back).
+    c, history row g), from the lane's previous-step rows (the scratch rows of the
+    previous step, work[20] and work[11:15], serve as their copy until the lane hands
+    its run back).
 
     Takes the batch's arrays whole and slices them here, without reference counting:
     views made at every step in the caller, which counts references, cost as much as
@@ -1332,30 +1344,54 @@ def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists, grid_t_
     p = params[c]
     run = runs[l]
     work = works[l]
-    grid = grids[g]
     y = work[20]
     q = work[11:15]
-    forces = work[W_FORCES]
-    bands = grid_t_star.shape[0] + grid_time.shape[0] + grid_t_normalized.shape[0] > 0
-    if bands:
-        _lane_force_samples(lanes, l, forces)
-    if grid.shape[0] > 0 or (bands and not _samples_finite(forces)):
-        for i in range(N_STATE):
-            y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
-            for j in range(4):
-                q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
-    t = lanes[LN_T_PREV * LANES + l]
-    h = lanes[LN_H_PREV * LANES + l]
-    t_end = lanes[LN_T * LANES + l]
-    mu_t = run[RS_MU_T]
-    inv_fr2 = run[RS_INV_FR2]
-    if grid.shape[0] > 0:
-        i_grid, n_eval = _record_history(grid, int(run[RS_I_GRID]), t, h, t_end, y, q, p, mu_t,
-                                         inv_fr2, hists[g], work[18], work[19])
-        run[RS_I_GRID] = i_grid
-        lanes[LN_N_RHS * LANES + l] += n_eval
-    if bands:
-        _keep_step(work[BAND_CURSOR], steps[l], t, h, t_end, run[RS_HELD] == 1.0, y, q, forces)
+    for i in range(N_STATE):
+        y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
+        for j in range(4):
+            q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+    i_grid, n_eval = _record_history(grids[g], int(run[RS_I_GRID]), lanes[LN_T_PREV * LANES + l],
+                                     lanes[LN_H_PREV * LANES + l], lanes[LN_T * LANES + l], y, q,
+                                     p, run[RS_MU_T], run[RS_INV_FR2], hists[g], work[18],
+                                     work[19])
+    run[RS_I_GRID] = i_grid
+    lanes[LN_N_RHS * LANES + l] += n_eval
+
+
+@njit(**STEP_JIT_OPTIONS)
+def lane_keep_steps(lanes, case_of, works, steps):
+    """Keep the ordinary step that lane_advance just took in every lane of a batch that
+    records bands, as :func:`_keep_step` does for one lane: its times and force samples,
+    and its starting state and dense output where the samples are not all finite, from
+    the lanes' rows (steps[l]: lane l's buffer, its count in
+    works[l, BAND_CURSOR, C_KEPT]). One call per round of steps: a call per lane and
+    step, with its arguments, would cost as much as the force samples."""
+    capacity = steps.shape[1]
+    for l in range(LANES):
+        if case_of[l] < 0 or lanes[LN_OK * LANES + l] != LANE_ORDINARY:
+            continue
+        n = int(works[l, BAND_CURSOR, C_KEPT])
+        if n < 0:
+            continue
+        if n == capacity:
+            works[l, BAND_CURSOR, C_KEPT] = STEPS_OVERFLOW
+            continue
+        steps[l, n, STEP_TIMES, 0] = lanes[LN_T_PREV * LANES + l]
+        steps[l, n, STEP_TIMES, 1] = lanes[LN_H_PREV * LANES + l]
+        steps[l, n, STEP_TIMES, 2] = lanes[LN_T * LANES + l]
+        steps[l, n, STEP_TIMES, 3] = (PHASE_HELD if lanes[LN_HELD * LANES + l] == 1.0
+                                      else PHASE_OPENING)
+        finite = True
+        for i, row in enumerate((LN_FX_START, LN_FX_Q1, LN_FX_MID, LN_FX_Q3, LN_FX_NEW)):
+            value = lanes[row * LANES + l]
+            steps[l, n, STEP_FORCES, i] = value
+            finite &= math.isfinite(value)
+        if not finite:
+            for i in range(N_STATE):
+                steps[l, n, STEP_Y, i] = lanes[(LN_Y_PREV + i) * LANES + l]
+                for j in range(4):
+                    steps[l, n, STEP_Q + j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+        works[l, BAND_CURSOR, C_KEPT] = n + 1
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1882,15 +1918,20 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
     fx_t_normalized = np.empty((LANES, grid_t_normalized.shape[0]))
     steps = np.empty((LANES, max(steps_capacity, 1) if count_bands else 1, STEP_ROWS, N_STATE))
     own_grids = grids.shape[0] > 1
-    records = grids.shape[1] > 0 or count_bands
+    # A step on history grids is recorded lane by lane; the steps kept for the bands, for
+    # every lane at once.
+    records = grids.shape[1] > 0
+    keeps = count_bands
     next_case = lo
     while True:
         n_active = 0
+        if keeps:
+            lane_keep_steps(lanes, case_of, works, steps)
         for l in range(LANES):
             c = case_of[l]
             if c >= 0 and records and lanes[LN_OK * LANES + l] == LANE_ORDINARY:
                 _record_lane_step(lanes, l, c, c if own_grids else 0, params, runs, works, grids,
-                                  hists, grid_t_star, grid_time, grid_t_normalized, steps)
+                                  hists)
             if c >= 0 and lanes[LN_ATTENTION * LANES + l] == ATTEND_NONE:
                 n_active += 1  # lane_advance took the step and the next one is ready
                 continue
