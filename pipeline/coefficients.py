@@ -41,12 +41,17 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.errors import InputError
+
+if TYPE_CHECKING:  # pandas is imported by the DataFrame functions, when they run: cases need only arrays
+    import pandas as pd
 
 #: Parachute types of Table 1 of [1], in the paper's order.
 PARACHUTE_TYPES: tuple[str, ...] = (
@@ -154,7 +159,18 @@ def load_drag_table(path: str | os.PathLike | None = None) -> pd.DataFrame:
     (S_p / S_0 of ``cd_projected``).
     """
     file = Path(path) if path is not None else DEFAULT_DRAG_TABLE
-    area_ratio = read_area_ratio(file)
+    rows, ratio = _read_checked(file)
+    return _as_frame(rows, str(file), ratio)
+
+
+def _read_checked(file: Path) -> tuple[list[dict], float]:
+    """The checked rows of a drag table file (:func:`_validated`) and its S_p / S_0."""
+    ratio = read_area_ratio(file)
+    return _validated(_read_rows(file), ratio), ratio
+
+
+def _read_rows(file: Path) -> list[dict]:
+    """The data rows of a drag table file, parsed (dicts with a ``_where`` key), not yet checked."""
     with open(file, newline="", encoding="utf-8-sig") as handle:
         records = list(csv.reader(handle))
     if not records:
@@ -196,11 +212,12 @@ def load_drag_table(path: str | os.PathLike | None = None) -> pd.DataFrame:
         rows.append(parsed)
     if not rows:
         raise InputError(f"{file}: no data rows")
-    return _validated(rows, str(file), area_ratio)
+    return rows
 
 
-def _validated(rows: list[dict], origin: str, area_ratio: float) -> pd.DataFrame:
-    """Check parsed table rows (dicts with a ``_where`` key) and build the frame."""
+def _validated(rows: list[dict], area_ratio: float) -> list[dict]:
+    """Check parsed table rows (dicts with a ``_where`` key); the rows without it, sorted
+    by parachute type (in the order of :data:`PARACHUTE_TYPES`) and Mach number."""
     seen: dict[tuple[str, float], str] = {}
     for row in rows:
         where = row["_where"]
@@ -235,18 +252,39 @@ def _validated(rows: list[dict], origin: str, area_ratio: float) -> pd.DataFrame
             )
         if not str(row["source"]).strip():
             raise InputError(f"{where}, column 'source': empty; name the source or write 'assumption'")
-    frame = pd.DataFrame([{k: v for k, v in row.items() if k != "_where"} for row in rows])
-    frame = frame[list(DRAG_TABLE_COLUMNS)]
     order = {name: i for i, name in enumerate(PARACHUTE_TYPES)}
-    frame = frame.sort_values(
-        ["parachute_type", "mach"], key=lambda s: s.map(order) if s.name == "parachute_type" else s
-    ).reset_index(drop=True)
+    rows = sorted(rows, key=lambda row: (order[row["parachute_type"]], row["mach"]))  # (type, Mach) unique
+    return [{name: row[name] for name in DRAG_TABLE_COLUMNS} for row in rows]
+
+
+def _as_frame(rows: list[dict], origin: str, area_ratio: float) -> pd.DataFrame:
+    """Checked rows as the frame of :func:`load_drag_table`."""
+    import pandas as pd
+
+    frame = pd.DataFrame(rows, columns=list(DRAG_TABLE_COLUMNS))
     frame.attrs["origin"] = origin
     frame.attrs[AREA_RATIO_KEY] = area_ratio
     return frame
 
 
-def _check_frame(table: pd.DataFrame) -> pd.DataFrame:
+@dataclass(frozen=True)
+class _Checked:
+    """A checked drag table as arrays: per parachute type, its Mach numbers and columns."""
+
+    origin: str
+    area_ratio: float
+    points: Mapping[str, Mapping[str, np.ndarray]]
+
+    @classmethod
+    def of(cls, rows: list[dict], origin: str, area_ratio: float) -> _Checked:
+        points: dict[str, dict[str, np.ndarray]] = {}
+        for kind in dict.fromkeys(row["parachute_type"] for row in rows):
+            mine = [row for row in rows if row["parachute_type"] == kind]
+            points[kind] = {name: np.array([row[name] for row in mine], dtype=float) for name in _NUMERIC}
+        return cls(origin, area_ratio, points)
+
+
+def _check_frame(table: pd.DataFrame) -> _Checked:
     """Validate a table passed as a DataFrame (same rules as a file, S_p / S_0 from its
     ``attrs``)."""
     origin = str(table.attrs.get("origin", "drag table (DataFrame)"))
@@ -269,44 +307,43 @@ def _check_frame(table: pd.DataFrame) -> pd.DataFrame:
         rows.append(record)
     if not rows:
         raise InputError(f"{origin}: no data rows")
-    return _validated(rows, origin, float(area_ratio))
+    return _Checked.of(_validated(rows, float(area_ratio)), origin, float(area_ratio))
 
 
-_default_cache: dict[tuple, pd.DataFrame] = {}
+_default_cache: dict[tuple, _Checked] = {}
 
 
-def _default_table() -> pd.DataFrame:
+def _default_table() -> _Checked:
     # Keyed by size and mtime so that an edited table is read again.
     stat = DEFAULT_DRAG_TABLE.stat()
     key = (str(DEFAULT_DRAG_TABLE), stat.st_size, stat.st_mtime_ns)
     if key not in _default_cache:
+        rows, ratio = _read_checked(DEFAULT_DRAG_TABLE)
         _default_cache.clear()
-        _default_cache[key] = load_drag_table(DEFAULT_DRAG_TABLE)
+        _default_cache[key] = _Checked.of(rows, str(DEFAULT_DRAG_TABLE), ratio)
     return _default_cache[key]
 
 
-def _frame(table: pd.DataFrame | None) -> pd.DataFrame:
+def _frame(table: pd.DataFrame | None) -> _Checked:
     return _default_table() if table is None else _check_frame(table)
 
 
 def area_ratio(table: pd.DataFrame | None = None) -> float:
     """S_p / S_0 on which the table's ``cd_projected`` is based [-] (the shipped table's
     metadata by default)."""
-    return float(_frame(table).attrs[AREA_RATIO_KEY])
+    return _frame(table).area_ratio
 
 
-def _points(parachute_type: str, column: str, frame: pd.DataFrame):
+def _points(parachute_type: str, column: str, checked: _Checked) -> tuple[np.ndarray, np.ndarray]:
     """Mach numbers and ``column`` of a type in a checked table."""
     if parachute_type not in PARACHUTE_TYPES:
         raise InputError(
             f"unknown parachute type {parachute_type!r}; known: {', '.join(PARACHUTE_TYPES)}"
         )
-    rows = frame[frame["parachute_type"] == parachute_type]
-    if rows.empty:
-        origin = frame.attrs.get("origin", "drag table")
-        present = ", ".join(dict.fromkeys(frame["parachute_type"]))
-        raise InputError(f"{origin}: no rows for parachute type {parachute_type!r} (has: {present})")
-    return rows["mach"].to_numpy(float), rows[column].to_numpy(float)
+    if parachute_type not in checked.points:
+        present = ", ".join(checked.points)
+        raise InputError(f"{checked.origin}: no rows for parachute type {parachute_type!r} (has: {present})")
+    return checked.points[parachute_type]["mach"], checked.points[parachute_type][column]
 
 
 def _interpolate(mach, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
@@ -379,9 +416,9 @@ def projected_area_drag_coefficient(
     numpy.ndarray
         C_D on pi R_p^2 [-], shaped like ``mach`` and ``rp_over_d0`` broadcast.
     """
-    frame = _frame(table)
-    xp, fp = _points(parachute_type, "cd_projected", frame)
-    c_d0 = _interpolate(mach, xp, fp) * float(frame.attrs[AREA_RATIO_KEY])
+    checked = _frame(table)
+    xp, fp = _points(parachute_type, "cd_projected", checked)
+    c_d0 = _interpolate(mach, xp, fp) * checked.area_ratio
     return np.asarray(c_d0 / (4.0 * np.asarray(rp_over_d0, dtype=float) ** 2), dtype=float)
 
 

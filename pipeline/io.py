@@ -156,20 +156,52 @@ def dictionary_columns(schema: pa.Schema) -> list[str]:
 def arrow_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
     """A pyarrow Table of equal-length numpy columns, in their order.
 
-    Numeric and boolean columns are wrapped, not copied; text (object) columns become
+    Numeric columns are wrapped, not copied; text (object) columns become
     ``large_string``, the type that pandas' str columns convert to, so that the Parquet
-    schema is the one :func:`write_parquet` gives a DataFrame of the same columns.
+    schema is the one :func:`write_parquet` gives a DataFrame of the same columns. The
+    arrays are built from their buffers: ``pa.array`` would import pandas (0.2 s) to ask
+    whether each column is a Series.
     """
     return pa.table({name: _arrow_array(values) for name, values in columns.items()})
 
 
 def _arrow_array(values: np.ndarray) -> pa.Array:
-    if values.dtype != object:
-        return pa.array(values)
-    # one text repeated (a type, a reason); stride 0: a view of one value
-    if values.size and (values.strides == (0,) or (values == values[0]).all()):
-        return pa.repeat(pa.scalar(values[0], pa.large_string()), values.size)
-    return pa.array(values, type=pa.large_string())
+    import numpy as np
+
+    if values.dtype.kind in "iuf":
+        values = np.ascontiguousarray(values)
+        return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), values.size, [None, pa.py_buffer(values)])
+    if values.dtype.kind == "b":
+        bits = np.packbits(np.ascontiguousarray(values, dtype=bool), bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), values.size, [None, pa.py_buffer(bits)])
+    if values.dtype == object:
+        if values.size and values.strides == (0,):  # a view of one text (a type, a reason)
+            return text_array([values[0]], np.zeros(values.size, dtype=np.intp))
+        codes: dict[str, int] = {}
+        index = np.fromiter((codes.setdefault(v, len(codes)) for v in values.tolist()), dtype=np.intp,
+                            count=values.size)
+        return text_array(list(codes), index)
+    return pa.array(values)
+
+
+def text_array(texts: Sequence[str], index: np.ndarray) -> pa.Array:
+    """The ``large_string`` array of ``texts[index]`` (a few texts, many rows), built from
+    its buffers: the bytes of every row gathered at the width of the longest text, then
+    the padding dropped."""
+    import numpy as np
+
+    encoded = [str(text).encode() for text in texts]
+    lengths = np.array([len(b) for b in encoded], dtype=np.int64)
+    row_lengths = lengths[index]
+    offsets = np.zeros(index.size + 1, dtype=np.int64)
+    np.cumsum(row_lengths, out=offsets[1:])
+    width = int(lengths.max()) if lengths.size else 0
+    padded = np.frombuffer(b"".join(b.ljust(width, b"\0") for b in encoded), dtype=np.uint8).reshape(len(encoded), width)
+    if np.all(lengths == width):  # one width (one text): nothing to drop
+        data = padded[index].ravel()
+    else:
+        data = padded[index][np.arange(width) < row_lengths[:, None]]
+    return pa.Array.from_buffers(pa.large_string(), index.size, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
 class ParquetBlockWriter:

@@ -128,10 +128,11 @@ def outside_data_flags(cases: Mapping[str, Any], n: int,
     Returns
     -------
     outside_data_range : bool array
-    outside_data_inputs : object array of str (the inputs outside, comma-separated).
+    outside_data_inputs : object array of str (the inputs outside, comma-separated; a
+        read-only view of one value when every case has the same).
     """
     if not data_domain.get("found"):
-        return np.ones(n, dtype=bool), np.full(n, str(data_domain.get("reason") or "no test-data ranges"), dtype=object)
+        return np.ones(n, dtype=bool), _repeated(str(data_domain.get("reason") or "no test-data ranges"), n)
     outside: dict[str, np.ndarray] = {}
     for name, bounds in (data_domain.get("ranges") or {}).items():
         if name in cases and isinstance(bounds, Mapping):
@@ -148,6 +149,13 @@ def outside_data_flags(cases: Mapping[str, Any], n: int,
         index = position[pattern]
     else:
         present, index = np.unique(pattern, return_inverse=True)
-    texts = np.array([", ".join(name for bit, name in enumerate(outside) if code >> bit & 1)
-                      for code in present.tolist()], dtype=object)
-    return pattern != 0, texts[index]
+    texts = [", ".join(name for bit, name in enumerate(outside) if code >> bit & 1) for code in present.tolist()]
+    if len(texts) == 1:
+        return pattern != 0, _repeated(texts[0], n)
+    return pattern != 0, np.array(texts, dtype=object)[index]
+
+
+def _repeated(text: str, n: int) -> np.ndarray:
+    """``text`` on every one of ``n`` rows: a read-only view of one value (stride 0),
+    which the Arrow conversion recognises, rather than n pointers to compare."""
+    return np.broadcast_to(np.array(text, dtype=object), (n,))

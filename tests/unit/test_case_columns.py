@@ -149,3 +149,29 @@ def test_case_units_cover_every_column_of_the_cases():
     units = case_units(table.column_names)
     # the text column parachute_type is no quantity (schema_with_units gives it "")
     assert set(units) | {"parachute_type"} == set(table.column_names)
+
+
+def test_case_tables_and_the_drag_table_load_no_pandas():
+    """The C_D(Mach) of the cases and their Arrow tables need only numpy and pyarrow:
+    ``pa.array`` and a pandas drag table would import pandas (0.2 s) into the sample stage."""
+    import subprocess
+    import sys
+
+    script = ("import sys, numpy as np; from pipeline import io; from pipeline.coefficients import drag_coefficient, "
+              "projected_area_drag_coefficient; drag_coefficient('ringsail', np.ones(3)); "
+              "projected_area_drag_coefficient('ringsail', np.ones(3), 0.35); io.arrow_table({'i': np.arange(3), "
+              "'x': np.ones(3), 'b': np.ones(3, bool), 't': np.array(['a', '', 'a'], dtype=object)}); "
+              "print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_text_array_holds_each_rows_text():
+    texts = ["", "k_t", "k_t, mach", "é"]
+    index = np.array([2, 0, 0, 1, 3, 2, 1], dtype=np.intp)
+    array = io.text_array(texts, index)
+    array.validate(full=True)
+    assert array.type == pa.large_string()
+    assert array.to_pylist() == [texts[i] for i in index]
+    assert io.text_array(["same"], np.zeros(4, dtype=np.intp)).to_pylist() == ["same"] * 4
+    assert io.text_array([], np.zeros(0, dtype=np.intp)).to_pylist() == []
