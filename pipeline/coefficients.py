@@ -418,7 +418,36 @@ def projected_area_drag_coefficient(
     """
     checked = _frame(table)
     xp, fp = _points(parachute_type, "cd_projected", checked)
-    c_d0 = _interpolate(mach, xp, fp) * checked.area_ratio
+    return _on_case_area(_interpolate(mach, xp, fp), checked.area_ratio, rp_over_d0)
+
+
+def case_area_drag_coefficient(
+    table_c_d: float | np.ndarray,
+    rp_over_d0: float | np.ndarray,
+    table: pd.DataFrame | None = None,
+) -> np.ndarray:
+    """:func:`projected_area_drag_coefficient` from the table's C_D already interpolated
+    (:func:`drag_coefficient`), for a caller that keeps both: the same numbers.
+
+    Parameters
+    ----------
+    table_c_d : float or array_like
+        ``cd_projected`` at the case's Mach number [-].
+    rp_over_d0 : float or array_like
+        R_p / D_0 of the case [-], > 0.
+    table : pandas.DataFrame, optional
+        The table ``table_c_d`` comes from; default the shipped table.
+
+    Returns
+    -------
+    numpy.ndarray
+        C_D on pi R_p^2 [-].
+    """
+    return _on_case_area(np.asarray(table_c_d, dtype=float), _frame(table).area_ratio, rp_over_d0)
+
+
+def _on_case_area(table_c_d: np.ndarray, ratio: float, rp_over_d0) -> np.ndarray:
+    c_d0 = table_c_d * ratio
     return np.asarray(c_d0 / (4.0 * np.asarray(rp_over_d0, dtype=float) ** 2), dtype=float)
 
 

@@ -204,6 +204,19 @@ def text_array(texts: Sequence[str], index: np.ndarray) -> pa.Array:
     return pa.Array.from_buffers(pa.large_string(), index.size, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
+def one_value_columns(table: pa.Table) -> list[str]:
+    """The numeric columns of ``table`` that hold one value on every row (the constants of
+    a case table, worth a dictionary: :class:`ParquetBlockWriter`)."""
+    out = []
+    for name in table.column_names:
+        column = table.column(name)
+        if pa.types.is_integer(column.type) or pa.types.is_floating(column.type):
+            values = column.to_numpy()
+            if values.size and (values == values[0]).all():
+                out.append(name)
+    return out
+
+
 class ParquetBlockWriter:
     """Tables appended as row groups to one Parquet file, each encoded and written on a
     thread while the caller computes the next (pyarrow releases the GIL while it encodes
@@ -214,10 +227,17 @@ class ParquetBlockWriter:
     path : the Parquet file.
     schema : the file's schema (with its metadata, :func:`schema_with_units`); every
         table written has its names and types.
+    dictionary : columns dictionary-encoded besides the text ones
+        (:func:`dictionary_columns`): a column of one value becomes a dictionary of one
+        entry and indices of zero bits, nearly nothing to write or read.
+    compression : the Parquet codec of every column.
     """
 
-    def __init__(self, path: str | os.PathLike, schema: pa.Schema) -> None:
-        self._writer = pq.ParquetWriter(path, schema, use_dictionary=dictionary_columns(schema))
+    def __init__(self, path: str | os.PathLike, schema: pa.Schema, dictionary: Sequence[str] = (),
+                 compression: str = "none") -> None:
+        encoded = [*dictionary_columns(schema), *(name for name in dictionary if name in schema.names)]
+        self._writer = pq.ParquetWriter(path, schema, use_dictionary=list(dict.fromkeys(encoded)),
+                                        compression=compression)
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="parquet-writer")
         self._pending: Future | None = None
 
@@ -225,6 +245,10 @@ class ParquetBlockWriter:
         """Queue ``table``, after the previous one is written (its error raised here)."""
         self._wait()
         self._pending = self._thread.submit(self._writer.write_table, table, row_group_size=row_group_size)
+
+    def flush(self) -> None:
+        """Wait until the queued table is written; raise the writing's error, if any."""
+        self._wait()
 
     def close(self) -> None:
         """Finish the queued table and the file's footer; raise the writing's error, if any."""

@@ -89,21 +89,21 @@ def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, 
     """
     z = np.asarray(altitude_m, dtype=float)
     flat = z.ravel()
-    outside = ~np.isfinite(flat) | (flat < ALTITUDE_RANGE_M[0]) | (flat > ALTITUDE_RANGE_M[1])
-    if outside.any():
+    # min and max are NaN if any value is: one reduction each rather than four masks
+    if flat.size and not (flat.min() >= ALTITUDE_RANGE_M[0] and flat.max() <= ALTITUDE_RANGE_M[1]):
+        outside = ~np.isfinite(flat) | (flat < ALTITUDE_RANGE_M[0]) | (flat > ALTITUDE_RANGE_M[1])
         raise ValueError(
             f"altitude {flat[outside][0]:g} m is outside the US 1976 range used here "
             f"[{ALTITUDE_RANGE_M[0]:g}, {ALTITUDE_RANGE_M[1]:g}] m"
         )
     height = EARTH_RADIUS_M * flat / (EARTH_RADIUS_M + flat)
-    layer = np.clip(np.searchsorted(LAYER_BASE_H_M, height, side="left") - 1, 0, LAYER_BASE_H_M.size - 1)
-    above = height - LAYER_BASE_H_M[layer]
-    temperature = LAYER_BASE_T_K[layer] + LAYER_GRADIENT_K_M[layer] * above
+    temperature = np.empty_like(height)
     pressure = np.empty_like(height)
-    for b in np.flatnonzero(np.bincount(layer, minlength=LAYER_BASE_H_M.size)).tolist():
-        rows = layer == b
+    for b, rows in _layer_rows(height):
+        above = height[rows] - LAYER_BASE_H_M[b]
+        temperature[rows] = LAYER_BASE_T_K[b] + LAYER_GRADIENT_K_M[b] * above
         if LAYER_GRADIENT_K_M[b] == 0.0:
-            decay = -G0 * MOLAR_MASS * above[rows] / (GAS_CONSTANT * LAYER_BASE_T_K[b])
+            decay = -G0 * MOLAR_MASS * above / (GAS_CONSTANT * LAYER_BASE_T_K[b])
             pressure[rows] = LAYER_BASE_P_PA[b] * _libm(math.exp, decay)
         else:
             exponent = G0 * MOLAR_MASS / (GAS_CONSTANT * LAYER_GRADIENT_K_M[b])
@@ -114,3 +114,18 @@ def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, 
     shape = z.shape
     return (density.reshape(shape), sound.reshape(shape), temperature.reshape(shape),
             pressure.reshape(shape))
+
+
+def _layer_rows(height: np.ndarray) -> list[tuple[int, slice | np.ndarray]]:
+    """(layer, its rows) for each layer that holds a height: the layer b whose base lies
+    below the height (a base belongs to the layer under it; below the lowest base, the
+    lowest layer). One slice of every row when all heights lie in one layer, as a case
+    block's nearly always do: no masks to build."""
+    if height.size == 0:
+        return []
+    lowest, highest = np.searchsorted(LAYER_BASE_H_M, [height.min(), height.max()], side="left") - 1
+    lowest, highest = max(int(lowest), 0), max(int(highest), 0)
+    if lowest == highest:
+        return [(lowest, slice(None))]
+    layer = np.clip(np.searchsorted(LAYER_BASE_H_M, height, side="left") - 1, 0, LAYER_BASE_H_M.size - 1)
+    return [(b, layer == b) for b in np.flatnonzero(np.bincount(layer, minlength=LAYER_BASE_H_M.size)).tolist()]

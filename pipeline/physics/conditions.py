@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pipeline.coefficients import drag_coefficient, projected_area_drag_coefficient
+from pipeline.coefficients import case_area_drag_coefficient, drag_coefficient
 from pipeline.errors import InputError
 from pipeline.model.inputs import MODEL_INPUT_UNITS, MODEL_INPUTS, NUMERICS_INPUTS, PAPER_RP_OVER_D0
 from pipeline.physics.atmosphere import atmosphere
@@ -95,8 +95,13 @@ def mass_ratio(mass_kg, density_kg_m3, radius_m) -> np.ndarray:
     -------
     ndarray : k [-], the mass over that of the air in a sphere of radius R.
     """
-    m = np.asarray(mass_kg, dtype=float)
-    return 3.0 * m / (4.0 * np.asarray(density_kg_m3, dtype=float) * np.pi * np.asarray(radius_m, dtype=float) ** 3)
+    return 3.0 * np.asarray(mass_kg, dtype=float) / _air_sphere(density_kg_m3, radius_m)
+
+
+def _air_sphere(density_kg_m3, radius_m) -> np.ndarray:
+    """4 rho pi R^3, in the order of operations of :func:`mass_ratio`: three times the
+    mass of air in the sphere of radius R [kg], computed once for all of a case's masses."""
+    return 4.0 * np.asarray(density_kg_m3, dtype=float) * np.pi * np.asarray(radius_m, dtype=float) ** 3
 
 
 def froude_number(velocity_m_s, radius_m, g: float = G0) -> np.ndarray:
@@ -137,27 +142,36 @@ def deployment_conditions(
     -------
     dict of ndarray
         ``density_kg_m3``, ``sound_speed_m_s``, ``temperature_K``, ``pressure_Pa``,
-        ``velocity_m_s``, ``mach``, ``dynamic_pressure_Pa`` (q_0 = rho V_0^2 / 2).
+        ``velocity_m_s``, ``mach``, ``dynamic_pressure_Pa`` (q_0 = rho V_0^2 / 2); the
+        given ``mach`` or ``velocity_m_s``, a float array of the altitude's shape, is
+        passed through, not copied.
     """
     if (mach is None) == (velocity_m_s is None):
         raise ValueError("give exactly one of mach and velocity_m_s")
     rho_std, sound, temperature, pressure = atmosphere(altitude_m)
     rho = rho_std * np.asarray(density_factor, dtype=float)
     if mach is not None:
-        mach = np.broadcast_to(np.asarray(mach, dtype=float), sound.shape)
+        mach = _full_shape(mach, sound.shape)
         velocity = mach * sound
     else:
-        velocity = np.broadcast_to(np.asarray(velocity_m_s, dtype=float), sound.shape)
+        velocity = _full_shape(velocity_m_s, sound.shape)
         mach = velocity / sound
     return {
-        "density_kg_m3": np.broadcast_to(rho, sound.shape).astype(float),
+        "density_kg_m3": _full_shape(rho, sound.shape),
         "sound_speed_m_s": sound,
         "temperature_K": temperature,
         "pressure_Pa": pressure,
-        "velocity_m_s": np.array(velocity, dtype=float),
-        "mach": np.array(mach, dtype=float),
+        "velocity_m_s": velocity,
+        "mach": mach,
         "dynamic_pressure_Pa": 0.5 * rho * velocity**2,
     }
+
+
+def _full_shape(values, shape: tuple[int, ...]) -> np.ndarray:
+    """``values`` as floats of ``shape``: a float array of that shape itself, else a new one
+    (a scalar or a smaller array broadcast, or other numbers converted)."""
+    values = np.asarray(values, dtype=float)
+    return values if values.shape == shape else np.array(np.broadcast_to(values, shape))
 
 
 def _type_rows(types: np.ndarray) -> list[tuple[str, np.ndarray | slice]]:
@@ -180,13 +194,9 @@ def _table_c_d(groups: list[tuple[str, np.ndarray | slice]], mach: np.ndarray) -
     return out
 
 
-def _case_c_d(groups: list[tuple[str, np.ndarray | slice]], mach: np.ndarray, rp_over_d0,
-              c_d_factor) -> np.ndarray:
-    rp_over_d0 = np.broadcast_to(np.asarray(rp_over_d0, dtype=float), mach.shape)
-    out = np.empty(len(mach))
-    for kind, rows in groups:
-        out[rows] = projected_area_drag_coefficient(kind, mach[rows], rp_over_d0[rows])
-    return out * np.asarray(c_d_factor, dtype=float)
+def _case_c_d(table_c_d: np.ndarray, rp_over_d0, c_d_factor) -> np.ndarray:
+    """C_D on each case's projected area from the table's (:func:`_table_c_d`), x the factor."""
+    return case_area_drag_coefficient(table_c_d, rp_over_d0) * np.asarray(c_d_factor, dtype=float)
 
 
 def case_drag_coefficient(types, mach: np.ndarray, rp_over_d0: np.ndarray,
@@ -204,7 +214,7 @@ def case_drag_coefficient(types, mach: np.ndarray, rp_over_d0: np.ndarray,
     -------
     numpy.ndarray: C_D = C_D0(type, M) S_0 / (pi R_p^2) x ``c_d_factor`` [-].
     """
-    return _case_c_d(_type_rows(types), mach, rp_over_d0, c_d_factor)
+    return _case_c_d(_table_c_d(_type_rows(types), np.asarray(mach, dtype=float)), rp_over_d0, c_d_factor)
 
 
 def _refuse(mask: np.ndarray, cases: Mapping[str, np.ndarray], source: str | None, what: str,
@@ -305,13 +315,14 @@ def _add_dimensional(out: dict[str, np.ndarray], source: str | None) -> None:
     out["rp_m"] = rp
     out["sp_m2"] = np.pi * rp**2
     out["c_d_table"] = _table_c_d(groups, air["mach"])
-    k_f = mass_ratio(out["forebody_mass_kg"], rho, rp)
-    k_p = mass_ratio(out["parachute_mass_kg"], rho, rp)
+    air_sphere = _air_sphere(rho, rp)
+    k_f = 3.0 * np.asarray(out["forebody_mass_kg"], dtype=float) / air_sphere  # mass_ratio's numbers
+    k_p = 3.0 * np.asarray(out["parachute_mass_kg"], dtype=float) / air_sphere
     out["k_f"] = k_f
     out["k_t"] = k_f + k_p
     out["k_p"] = k_p
     out["k_c"] = k_p * np.asarray(out["canopy_mass_fraction"], dtype=float)
-    out["c_d"] = _case_c_d(groups, air["mach"], rp_over_d0, np.asarray(out["c_d_factor"], dtype=float))
+    out["c_d"] = _case_c_d(out["c_d_table"], rp_over_d0, out["c_d_factor"])
     out["c_r"] = np.asarray(out["c_r_over_c_d"], dtype=float) * out["c_d"]
     out["froude"] = froude_number(air["velocity_m_s"], rp)
     out["x0"] = (np.asarray(out["line_length_m"], dtype=float) + 0.5 * d0) / rp
@@ -334,8 +345,7 @@ def _add_dimensionless(out: dict[str, np.ndarray], source: str | None) -> None:
     if "c_d" not in out:
         mach = np.asarray(out["mach"], dtype=float)
         rp_over_d0 = np.asarray(out["rp_over_d0"], dtype=float) if "rp_over_d0" in out else PAPER_RP_OVER_D0
-        groups = _type_rows(out["parachute_type"])
-        out["c_d_table"] = _table_c_d(groups, mach)
-        out["c_d"] = _case_c_d(groups, mach, rp_over_d0, np.asarray(out["c_d_factor"], dtype=float))
+        out["c_d_table"] = _table_c_d(_type_rows(out["parachute_type"]), mach)
+        out["c_d"] = _case_c_d(out["c_d_table"], rp_over_d0, out["c_d_factor"])
     if "c_r" not in out:
         out["c_r"] = np.asarray(out["c_r_over_c_d"], dtype=float) * np.asarray(out["c_d"], dtype=float)

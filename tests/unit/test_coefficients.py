@@ -17,6 +17,7 @@ from pipeline.coefficients import (
     DEFAULT_DRAG_TABLE,
     PARACHUTE_TYPES,
     area_ratio,
+    case_area_drag_coefficient,
     drag_coefficient,
     drag_coefficient_uncertainty,
     load_drag_table,
@@ -215,3 +216,14 @@ def test_projected_area_c_d_keeps_the_nominal_drag(kind):
         np.testing.assert_allclose(c_d * np.pi * (rp_over_d0 * d0) ** 2, cd0 * s0, rtol=1e-12)
     _, table = points(kind)
     np.testing.assert_allclose(projected_area_drag_coefficient(kind, mach, 0.35), table * 0.5 / 0.49, rtol=1e-12)
+
+
+@pytest.mark.parametrize("kind", PARACHUTE_TYPES)
+def test_case_area_c_d_of_the_tables_c_d_keeps_the_nominal_drag(kind):
+    # from the table's own C_D (cd_projected of the file): C_D pi R_p^2 = cd_nominal S_0
+    mach, cd_projected = points(kind)
+    _, cd0 = points(kind, "cd_nominal")
+    rp_over_d0 = np.linspace(0.30, 0.42, mach.size)
+    c_d = case_area_drag_coefficient(cd_projected, rp_over_d0)
+    np.testing.assert_allclose(c_d * np.pi * rp_over_d0**2, cd0 * np.pi / 4, rtol=1e-12)
+    assert np.array_equal(c_d, projected_area_drag_coefficient(kind, mach, rp_over_d0))
