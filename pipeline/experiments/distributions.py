@@ -126,6 +126,8 @@ class Distribution:
             Quantiles, in the unit of the dispersed field.
         """
         u = np.clip(np.asarray(u, dtype=float), U_MIN, U_MAX)
+        if u.ndim == 0:  # the branches below work in place, on arrays
+            return self.ppf(u.reshape(1))[0]
         p = self.params
         if self.kind == "discrete":
             values = np.asarray(p["values"], dtype=float)
@@ -139,8 +141,10 @@ class Distribution:
         if self.kind == "normal":
             return special.ndtri(u) * p["std"] + p["mean"]
         if self.kind == "truncated_normal":
-            return truncated_normal_ppf(u, (p["low"] - p["mean"]) / p["std"],
-                                        (p["high"] - p["mean"]) / p["std"]) * p["std"] + p["mean"]
+            x = truncated_normal_ppf(u, (p["low"] - p["mean"]) / p["std"], (p["high"] - p["mean"]) / p["std"])
+            x *= p["std"]
+            x += p["mean"]
+            return x
         if self.kind == "uniform":
             return u * (p["high"] - p["low"]) + p["low"]
         if self.kind == "log_uniform":
@@ -153,7 +157,10 @@ class Distribution:
         if self.kind == "lognormal":
             return np.exp(p["sigma_log"] * special.ndtri(u)) * p["median"]
         if self.kind == "log_student_t":
-            return np.exp(self._student_t_ppf(u) * p["sigma_log"] + math.log(p["median"]))
+            x = self._student_t_ppf(u)
+            x *= p["sigma_log"]
+            x += math.log(p["median"])
+            return np.exp(x, out=x)
         raise ValueError(f"unknown distribution kind {self.kind!r}")
 
     def _student_t_ppf(self, u: np.ndarray) -> np.ndarray:
@@ -247,12 +254,27 @@ def truncated_normal_ppf(u: np.ndarray, a: float, b: float) -> np.ndarray:
     the two agree to 1e-12 relative (tested), the sums here being the more accurate near
     the far end of a one-sided truncation.
     """
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 0:
+        return truncated_normal_ppf(u.reshape(1), a, b)[0]
     below_a = float(special.ndtr(a))
     above_b = float(special.ndtr(-b))
     mass = normal_mass(a, b)
-    lower = u <= (0.5 - below_a) / mass
-    z = special.ndtri(select(lower, below_a + u * mass, above_b + (1.0 - u) * mass))
-    return np.clip(z * select(lower, 1.0, -1.0), a, b)
+    # select(lower, below_a + u m, above_b + (1 - u) m) and z select(lower, 1, -1), in place
+    chosen = (u <= (0.5 - below_a) / mass).astype(float)
+    other = 1.0 - chosen
+    p = u * mass
+    p += below_a
+    p *= chosen
+    upper = 1.0 - u
+    upper *= mass
+    upper += above_b
+    upper *= other
+    p += upper
+    z = special.ndtri(p, out=p)
+    chosen -= other
+    z *= chosen
+    return np.clip(z, a, b, out=z)
 
 
 def select(condition: np.ndarray, a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
@@ -310,15 +332,27 @@ class StudentTQuantile:
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
         """The quantiles [-] at probabilities ``u`` in [U_MIN, U_MAX]."""
-        p = np.minimum(u, 1.0 - u)  # exact: 1 - u is, for u >= 1/2
-        x = np.sqrt(-2.0 * np.log(2.0 * p)) / self.step
+        u = np.asarray(u, dtype=float)
+        if u.ndim == 0:
+            return self(u.reshape(1))[0]
+        x = 1.0 - u
+        np.minimum(u, x, out=x)  # p; exact: 1 - u is, for u >= 1/2
+        x *= 2.0
+        np.log(x, out=x)
+        x *= -2.0
+        np.sqrt(x, out=x)
+        x /= self.step
         i = np.minimum(x.astype(np.intp), STUDENT_T_INTERVALS - 1)
-        s = x - i
+        x -= i  # s
         c = self.coefficients
         y = c[5].take(i)
+        term = np.empty_like(y)
         for k in (4, 3, 2, 1, 0):
-            y = y * s + c[k].take(i)
-        return np.copysign(np.sinh(y), u - 0.5)
+            y *= x
+            y += c[k].take(i, out=term)
+        np.sinh(y, out=y)
+        x = np.subtract(u, 0.5, out=x)
+        return np.copysign(y, x, out=y)
 
 
 def log_gamma_half_ratio(a: float) -> float:
