@@ -317,11 +317,13 @@ def _default_table() -> _Checked:
     # Keyed by size and mtime so that an edited table is read again.
     stat = DEFAULT_DRAG_TABLE.stat()
     key = (str(DEFAULT_DRAG_TABLE), stat.st_size, stat.st_mtime_ns)
-    if key not in _default_cache:
+    checked = _default_cache.get(key)
+    if checked is None:  # threads that meet here each read the same table: no lock needed
         rows, ratio = _read_checked(DEFAULT_DRAG_TABLE)
+        checked = _Checked.of(rows, str(DEFAULT_DRAG_TABLE), ratio)
         _default_cache.clear()
-        _default_cache[key] = _Checked.of(rows, str(DEFAULT_DRAG_TABLE), ratio)
-    return _default_cache[key]
+        _default_cache[key] = checked
+    return checked
 
 
 def _frame(table: pd.DataFrame | None) -> _Checked:

@@ -317,18 +317,16 @@ def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[
 
     The uniforms are drawn here, block after block (a Sobol' engine has a state); each
     block is then a pure function of its uniforms and its first case_id, so the tables do
-    not depend on the number of threads. numpy and scipy.special release the GIL in their
-    loops, which is where the time goes. At most ``threads`` + 1 blocks are in hand.
+    not depend on the number of threads (the caches the blocks fill, the drag table and
+    the quantile tables, hold the same numbers whichever thread builds them). numpy and
+    scipy.special release the GIL in their loops, which is where the time goes. At most
+    ``threads`` + 1 blocks are in hand.
     """
     threads = threads or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
     blocks = uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed)
-    first = next(blocks)
-    # The first block alone: it fills the caches that the others then only read (the drag
-    # table, the quantile tables).
-    yield _case_table(experiment, first, 0)
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
         pending: deque[Future] = deque()
-        start = first.shape[0]
+        start = 0
         for u in blocks:
             pending.append(pool.submit(_case_table, experiment, u, start))
             start += u.shape[0]
