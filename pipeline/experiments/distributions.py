@@ -142,9 +142,7 @@ class Distribution:
             return special.ndtri(u) * p["std"] + p["mean"]
         if self.kind == "truncated_normal":
             x = truncated_normal_ppf(u, (p["low"] - p["mean"]) / p["std"], (p["high"] - p["mean"]) / p["std"])
-            x *= p["std"]
-            x += p["mean"]
-            return x
+            return x * p["std"] + p["mean"]
         if self.kind == "uniform":
             return u * (p["high"] - p["low"]) + p["low"]
         if self.kind == "log_uniform":
@@ -157,9 +155,7 @@ class Distribution:
         if self.kind == "lognormal":
             return np.exp(p["sigma_log"] * special.ndtri(u)) * p["median"]
         if self.kind == "log_student_t":
-            x = self._student_t_ppf(u)
-            x *= p["sigma_log"]
-            x += math.log(p["median"])
+            x = self._student_t_ppf(u) * p["sigma_log"] + math.log(p["median"])
             return np.exp(x, out=x)
         raise ValueError(f"unknown distribution kind {self.kind!r}")
 
@@ -260,20 +256,11 @@ def truncated_normal_ppf(u: np.ndarray, a: float, b: float) -> np.ndarray:
     below_a = float(special.ndtr(a))
     above_b = float(special.ndtr(-b))
     mass = normal_mass(a, b)
-    # select(lower, below_a + u m, above_b + (1 - u) m) and z select(lower, 1, -1), in place
+    # select(lower, below_a + u m, above_b + (1 - u) m), then z select(lower, 1, -1), in place
     chosen = (u <= (0.5 - below_a) / mass).astype(float)
     other = 1.0 - chosen
-    p = u * mass
-    p += below_a
-    p *= chosen
-    upper = 1.0 - u
-    upper *= mass
-    upper += above_b
-    upper *= other
-    p += upper
-    z = special.ndtri(p, out=p)
-    chosen -= other
-    z *= chosen
+    z = special.ndtri((u * mass + below_a) * chosen + ((1.0 - u) * mass + above_b) * other)
+    z *= chosen - other
     return np.clip(z, a, b, out=z)
 
 

@@ -12,7 +12,8 @@ the density rho = P M0 / (R* T) and the speed of sound a = (gamma R* T / M0)^(1/
 constants, base pressures and the order of every operation are those of
 ``fluids.atmosphere.ATMOSPHERE_1976`` [2], the scalar implementation that this module
 replaces for speed (about 1.6 us a call, well under 0.1 us a value here); exp and
-the power are the C library's, as there, so the two agree to the last bit (tested over
+the power are the C library's, as there (through pyarrow.compute, whose kernels call it in
+compiled loops), so the two agree to the last bit (tested over
 the whole range, and to 1e-10 relative at the least).
 
 References
@@ -24,11 +25,9 @@ References
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
-from itertools import repeat
-
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
 
 #: Geometric altitudes over which the standard is used [m]: from its lowest tabulated
 #: altitude to 86 km, where its homogeneous-mixture layers end.
@@ -53,12 +52,20 @@ DENSITY_FACTOR = 0.00348367635597379
 SOUND_FACTOR = 401.87430086589046
 
 
-def _libm(function: Callable[..., float], values: np.ndarray, *constants: float) -> np.ndarray:
-    """``function`` (math.exp or math.pow) of every value, with the constants as further
-    arguments: the C library's rounding, as [2] gets it, where numpy's vectorised
-    ``exp`` and ``power`` may differ in the last bit (about 50 ns a value)."""
-    arguments = [values.tolist(), *(repeat(c) for c in constants)]
-    return np.fromiter(map(function, *arguments), dtype=float, count=values.size)
+def _float_array(values: np.ndarray) -> pa.Array:
+    return pa.Array.from_buffers(pa.float64(), values.size, [None, pa.py_buffer(np.ascontiguousarray(values))])
+
+
+def _libm_exp(values: np.ndarray) -> np.ndarray:
+    """exp of every value with the C library's rounding, as [2] gets it (``math.exp``),
+    where numpy's vectorised ``exp`` may differ in the last bit: Arrow's kernel calls the
+    C library's ``exp`` in a compiled loop, without the GIL."""
+    return pc.exp(_float_array(values)).to_numpy()
+
+
+def _libm_pow(values: np.ndarray, exponent: float) -> np.ndarray:
+    """values ** exponent with the C library's rounding (``math.pow``), as :func:`_libm_exp`."""
+    return pc.power(_float_array(values), exponent).to_numpy()
 
 
 def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -104,11 +111,10 @@ def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, 
         temperature[rows] = LAYER_BASE_T_K[b] + LAYER_GRADIENT_K_M[b] * above
         if LAYER_GRADIENT_K_M[b] == 0.0:
             decay = -G0 * MOLAR_MASS * above / (GAS_CONSTANT * LAYER_BASE_T_K[b])
-            pressure[rows] = LAYER_BASE_P_PA[b] * _libm(math.exp, decay)
+            pressure[rows] = LAYER_BASE_P_PA[b] * _libm_exp(decay)
         else:
             exponent = G0 * MOLAR_MASS / (GAS_CONSTANT * LAYER_GRADIENT_K_M[b])
-            pressure[rows] = LAYER_BASE_P_PA[b] * _libm(math.pow, LAYER_BASE_T_K[b] / temperature[rows],
-                                                        exponent)
+            pressure[rows] = LAYER_BASE_P_PA[b] * _libm_pow(LAYER_BASE_T_K[b] / temperature[rows], exponent)
     density = pressure * DENSITY_FACTOR / temperature
     sound = np.sqrt(SOUND_FACTOR * temperature)
     shape = z.shape
