@@ -52,7 +52,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyarrow as pa
 from scipy import special
-from scipy.stats import qmc
 
 from pipeline import io
 from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
@@ -99,17 +98,25 @@ def uniform_blocks(method: str, n: int, d: int, seed: int) -> Iterator[np.ndarra
             rows = min(BLOCK_SIZE, n - start)
             yield np.random.default_rng([seed, block]).random((rows, d))
     elif method == "sobol":
-        engine = qmc.Sobol(d, scramble=True, rng=seed)
+        engine = _qmc().Sobol(d, scramble=True, rng=seed)
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=".*balance properties of Sobol.*")
             for start in starts:
                 yield engine.random(min(BLOCK_SIZE, n - start))
     elif method == "latin_hypercube":
-        whole = qmc.LatinHypercube(d, rng=seed).random(n)
+        whole = _qmc().LatinHypercube(d, rng=seed).random(n)
         for start in starts:
             yield whole[start:start + BLOCK_SIZE]
     else:
         raise ValueError(f"unknown sampling method {method!r}")
+
+
+def _qmc():
+    """scipy.stats.qmc, imported by the designs that use it: scipy.stats loads in about
+    0.4 s, more than a Monte Carlo design of a million cases takes."""
+    from scipy.stats import qmc
+
+    return qmc
 
 
 def uniforms(method: str, n: int, d: int, seed: int) -> np.ndarray:
@@ -122,7 +129,7 @@ def sobol_rows(d: int, seed: int, start: int, rows: int) -> np.ndarray:
 
     For workers that generate their own slice (``fast_forward`` costs O(start)).
     """
-    engine = qmc.Sobol(d, scramble=True, rng=seed)
+    engine = _qmc().Sobol(d, scramble=True, rng=seed)
     engine.fast_forward(start)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*balance properties of Sobol.*")
