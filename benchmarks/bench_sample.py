@@ -6,7 +6,8 @@ Usage:  python benchmarks/bench_sample.py [--n 1000000] [--experiment experiment
 Runs ``python -m pipeline sample`` as its own process (under /usr/bin/time -v when
 present) --repeats times, each after removing the previous output as ``dvc repro`` does
 (renaming a file over an existing one of 250 MB costs an extra flush on ext4), and prints
-the best wall time and the peak resident memory. Then, in a fresh process each: the start
+the best wall time and the peak resident memory (the files of earlier runs written back
+first, untimed, before every timed run). Then, in a fresh process each: the start
 of the interpreter (``python -c pass``); the third-party libraries that the stage cannot
 do without (numpy, scipy.stats for its quasi-random designs, pyarrow.parquet, yaml): the
 floor of its imports; the stage's own imports (its command line and library); and the
@@ -22,6 +23,7 @@ one run.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -35,12 +37,21 @@ CALIBRATION = "metrics/calibration.json"
 COMPARISON = "metrics/comparison.json"
 #: What the stage imports that no change of its own can remove.
 FLOOR_IMPORTS = "import numpy, pyarrow.parquet, yaml; from scipy.stats import qmc"
+#: What the stage's run imports on first use (for the default experiment's Sobol' design).
+FIRST_USE_IMPORTS = ("scipy.stats", "pyarrow.compute")
+
+
+def settled() -> None:
+    """Write back the files of earlier runs first: a run that writes while hundreds of MB
+    are dirty waits for the disk, and its time would be the previous run's."""
+    os.sync()
 
 
 def stage_run(experiment: str, out: Path, n: int) -> tuple[float, float | None]:
     """One ``python -m pipeline sample`` process, after removing its output; returns
     (wall [s], peak RSS [MB]) and prints them."""
     shutil.rmtree(out, ignore_errors=True)
+    settled()
     return run("sample", ["sample", "--experiment", experiment, "--out", str(out), "--n", str(n),
                           "--calibration", CALIBRATION, "--comparison", COMPARISON])
 
@@ -56,8 +67,10 @@ def process_seconds(code: str, repeats: int) -> float:
 
 
 def stage_imports() -> float:
-    """Seconds of the stage's imports in this (fresh) process: its command line, then the
-    library its ``run`` loads."""
+    """Seconds of the stage's imports in this (fresh) process: its command line, the
+    library its ``run`` loads, and what that loads on first use (:data:`FIRST_USE_IMPORTS`)."""
+    import importlib
+
     start = time.perf_counter()
     from pipeline.cli import build_parser
 
@@ -65,6 +78,8 @@ def stage_imports() -> float:
     from pipeline.experiments import DEFAULT_CALIBRATION_PATH  # noqa: F401  (what the stage's run imports)
     from pipeline.experiments.sampling import run_sample  # noqa: F401
 
+    for name in FIRST_USE_IMPORTS:
+        importlib.import_module(name)
     return time.perf_counter() - start
 
 
@@ -73,12 +88,17 @@ def work(experiment: str, out: Path, n: int, repeats: int) -> float:
     from pipeline.experiments.sampling import run_sample
 
     best = float("inf")
+    loaded = set(sys.modules)
     for _ in range(repeats):
         shutil.rmtree(out, ignore_errors=True)
+        settled()
         start = time.perf_counter()
         run_sample(ROOT / experiment, out, ROOT / CALIBRATION, n=n, comparison_path=ROOT / COMPARISON)
         best = min(best, time.perf_counter() - start)
     shutil.rmtree(out, ignore_errors=True)
+    later = sorted(m for m in set(sys.modules) - loaded if "." not in m)
+    if later:  # then the imports above missed some, and the work holds them
+        print(f"the work imported {', '.join(later)}", file=sys.stderr)
     return best
 
 
@@ -91,6 +111,7 @@ def parts(experiment: str, out: Path, n: int) -> dict[str, float]:
     from pipeline.experiments.validation import check_case_count
 
     clock = time.perf_counter
+    settled()
     start = clock()
     experiment_ = load_experiment(ROOT / experiment, calibration_path=ROOT / CALIBRATION,
                                   comparison_path=ROOT / COMPARISON).with_sampling(n=n)
@@ -152,6 +173,7 @@ def timed_child(args: argparse.Namespace, kind: str) -> dict[str, float]:
     if proc.returncode:
         sys.stderr.write(proc.stdout + proc.stderr)
         raise SystemExit(f"the timing of the {kind} failed")
+    sys.stderr.writelines(line for line in proc.stderr.splitlines(keepends=True) if "imported" in line)
     return {name: float(value) for name, value in (line.split() for line in proc.stdout.splitlines())}
 
 

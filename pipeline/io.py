@@ -206,14 +206,23 @@ def text_array(texts: Sequence[str], index: np.ndarray) -> pa.Array:
 
 def one_value_columns(table: pa.Table) -> list[str]:
     """The numeric columns of ``table`` that hold one value on every row (the constants of
-    a case table, worth a dictionary: :class:`ParquetBlockWriter`)."""
+    a case table, worth a dictionary: :class:`ParquetBlockWriter`), read from their
+    buffers (``to_numpy`` would import pandas)."""
+    import numpy as np
+
     out = []
     for name in table.column_names:
         column = table.column(name)
-        if pa.types.is_integer(column.type) or pa.types.is_floating(column.type):
-            values = column.to_numpy()
-            if values.size and (values == values[0]).all():
-                out.append(name)
+        kind = "f" if pa.types.is_floating(column.type) else "i" if pa.types.is_signed_integer(column.type) \
+            else "u" if pa.types.is_unsigned_integer(column.type) else None
+        if kind is None or column.null_count or len(column) == 0:
+            continue
+        dtype = np.dtype(f"{kind}{column.type.bit_width // 8}")
+        chunks = [np.frombuffer(c.buffers()[1], dtype=dtype, count=len(c), offset=c.offset * dtype.itemsize)
+                  for c in column.chunks if len(c)]
+        first = chunks[0][0]
+        if all((values == first).all() for values in chunks):
+            out.append(name)
     return out
 
 

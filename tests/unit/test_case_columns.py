@@ -161,6 +161,7 @@ def test_case_tables_and_the_drag_table_load_no_pandas():
               "projected_area_drag_coefficient; drag_coefficient('ringsail', np.ones(3)); "
               "projected_area_drag_coefficient('ringsail', np.ones(3), 0.35); io.arrow_table({'i': np.arange(3), "
               "'x': np.ones(3), 'b': np.ones(3, bool), 't': np.array(['a', '', 'a'], dtype=object)}); "
+              "io.one_value_columns(io.arrow_table({'x': np.ones(3)})); "
               "print('pandas' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
