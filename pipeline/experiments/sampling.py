@@ -52,7 +52,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyarrow as pa
 from scipy import special
-from scipy.stats import qmc
 
 from pipeline import io
 from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
@@ -99,17 +98,25 @@ def uniform_blocks(method: str, n: int, d: int, seed: int) -> Iterator[np.ndarra
             rows = min(BLOCK_SIZE, n - start)
             yield np.random.default_rng([seed, block]).random((rows, d))
     elif method == "sobol":
-        engine = qmc.Sobol(d, scramble=True, rng=seed)
+        engine = _qmc().Sobol(d, scramble=True, rng=seed)
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=".*balance properties of Sobol.*")
             for start in starts:
                 yield engine.random(min(BLOCK_SIZE, n - start))
     elif method == "latin_hypercube":
-        whole = qmc.LatinHypercube(d, rng=seed).random(n)
+        whole = _qmc().LatinHypercube(d, rng=seed).random(n)
         for start in starts:
             yield whole[start:start + BLOCK_SIZE]
     else:
         raise ValueError(f"unknown sampling method {method!r}")
+
+
+def _qmc():
+    """scipy.stats.qmc, imported by the designs that use it: scipy.stats loads in about
+    0.4 s, more than a Monte Carlo design of a million cases takes."""
+    from scipy.stats import qmc
+
+    return qmc
 
 
 def uniforms(method: str, n: int, d: int, seed: int) -> np.ndarray:
@@ -122,7 +129,7 @@ def sobol_rows(d: int, seed: int, start: int, rows: int) -> np.ndarray:
 
     For workers that generate their own slice (``fast_forward`` costs O(start)).
     """
-    engine = qmc.Sobol(d, scramble=True, rng=seed)
+    engine = _qmc().Sobol(d, scramble=True, rng=seed)
     engine.fast_forward(start)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*balance properties of Sobol.*")
@@ -300,7 +307,8 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
                 if writer is None:
                     schema = io.schema_with_units(table.schema, case_units(table.column_names))
                     schema = schema.with_metadata({**schema.metadata, b"experiment": experiment.to_json().encode()})
-                    writer = io.ParquetBlockWriter(tmp, schema)
+                    # Uncompressed, constants dictionary-encoded: snappy cost 0.05 s more to write and to read 1M cases, for 2 % less file.
+                    writer = io.ParquetBlockWriter(tmp, schema, dictionary=io.one_value_columns(table))
                 writer.write(table, row_group_size=BLOCK_SIZE)
                 rows += table.num_rows
         finally:
@@ -315,18 +323,16 @@ def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[
 
     The uniforms are drawn here, block after block (a Sobol' engine has a state); each
     block is then a pure function of its uniforms and its first case_id, so the tables do
-    not depend on the number of threads. numpy and scipy.special release the GIL in their
-    loops, which is where the time goes. At most ``threads`` + 1 blocks are in hand.
+    not depend on the number of threads (the caches the blocks fill, the drag table and
+    the quantile tables, hold the same numbers whichever thread builds them). numpy and
+    scipy.special release the GIL in their loops, which is where the time goes. At most
+    ``threads`` + 1 blocks are in hand.
     """
     threads = threads or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
     blocks = uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed)
-    first = next(blocks)
-    # The first block alone: it fills the caches that the others then only read (the drag
-    # table, the quantile tables).
-    yield _case_table(experiment, first, 0)
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
         pending: deque[Future] = deque()
-        start = first.shape[0]
+        start = 0
         for u in blocks:
             pending.append(pool.submit(_case_table, experiment, u, start))
             start += u.shape[0]
