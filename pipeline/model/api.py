@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.model import inputs
 from pipeline.model import kernel as _k
@@ -40,6 +40,19 @@ from pipeline.model.inputs import (
     STATUS_MEANINGS,
     complete_inputs,
 )
+from pipeline.model.results import (
+    CONTINUED_COLUMN,
+    CONTINUED_STATUS_NAMES,
+    STATUS_NAMES,
+    Labels,
+    as_text,
+    continued_status_names,
+    result_columns,
+    result_label_columns,
+)
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "CONTINUED_STATUS_MEANINGS",
@@ -50,6 +63,8 @@ __all__ = [
     "STATUS_MEANINGS",
     "STATUS_NAMES",
     "InflationResult",
+    "Labels",
+    "as_text",
     "batch_parameters",
     "block_count",
     "inflate",
@@ -60,36 +75,11 @@ __all__ = [
     "numerics",
     "parameter_matrix",
     "result_columns",
+    "result_label_columns",
     "run_kernel",
     "run_kernel_bands",
+    "run_kernel_history",
 ]
-
-#: Status of a case, by the kernel's code (meanings in :data:`STATUS_MEANINGS`).
-STATUS_NAMES: dict[int, str] = {
-    _k.ST_INFLATED: "inflated",
-    _k.ST_COLLAPSED: "collapsed",
-    _k.ST_STALLED: "stalled",
-    _k.ST_NOT_INFLATED_BY_T_MAX: "not_inflated_by_t_max",
-    _k.ST_INVALID_INPUT: "invalid_input",
-    _k.ST_GEOMETRY_IMPOSSIBLE: "geometry_impossible",
-    _k.ST_STEP_SIZE_UNDERFLOW: "step_size_underflow",
-    _k.ST_STEP_LIMIT: "step_limit",
-    _k.ST_NON_FINITE: "non_finite_state",
-    _k.ST_SLACK_LINES: "slack_lines",
-}
-
-#: End of the continued mode's held phase, by the kernel's code (meanings in
-#: :data:`CONTINUED_STATUS_MEANINGS`); NaN (no held phase) is "not_continued".
-CONTINUED_STATUS_NAMES: dict[int, str] = {
-    _k.ST_END_REACHED: "end_reached",
-    _k.ST_STALLED: "stalled",
-    _k.ST_SLACK_LINES: "slack_lines",
-    _k.ST_NOT_INFLATED_BY_T_MAX: "t_max",
-    _k.ST_STEP_LIMIT: "step_limit",
-    _k.ST_STEP_SIZE_UNDERFLOW: "step_size_underflow",
-    _k.ST_NON_FINITE: "non_finite_state",
-}
-NOT_CONTINUED = "not_continued"
 
 #: The kernel's code of each mode of :data:`MODES`.
 MODE_CODES: dict[str, int] = {"paper": _k.MODE_PAPER, "continued": _k.MODE_CONTINUED}
@@ -185,34 +175,23 @@ def parameter_matrix(values: Mapping[str, float | str | np.ndarray], n_cases: in
     """The kernel's parameter matrix (n_cases, N_PARAMS) from every input and numerics
     setting (numbers, or arrays of n_cases values). The mode (by name) and
     post_inflation take their defaults where absent."""
-    p = np.empty((n_cases, _k.N_PARAMS))
+    # Filled a parameter per row, then transposed in one copy: writing the columns of a
+    # row-major matrix one by one strides through all of it once per parameter.
+    p = np.empty((_k.N_PARAMS, n_cases))
     for name, slot in PARAMETER_SLOTS.items():
-        p[:, slot] = values[name]
-    p[:, _k.P_R_COLLAPSE] = values["collapse_fraction"] * values["r0"]
-    p[:, _k.P_U_STALL] = values["stall_velocity_ratio"]
-    p[:, _k.P_MODE] = mode_code(values.get("mode", inputs.DEFAULT_MODE))
-    p[:, _k.P_POST_INFLATION] = values.get("post_inflation", inputs.DEFAULT_POST_INFLATION)
-    return p
-
-
-def continued_status_names(codes: np.ndarray) -> np.ndarray:
-    """Names of the held phase's ends (:data:`CONTINUED_STATUS_NAMES`) from the kernel's
-    codes; NaN gives "not_continued"."""
-    codes = np.asarray(codes, dtype=float)
-    names = np.full(codes.shape, NOT_CONTINUED, dtype=object)
-    for code, name in CONTINUED_STATUS_NAMES.items():
-        names[codes == code] = name
-    return names
-
-
-CONTINUED_COLUMN = list(RESULT_COLUMNS).index("continued_status")
+        p[slot] = values[name]
+    p[_k.P_R_COLLAPSE] = values["collapse_fraction"] * values["r0"]
+    p[_k.P_U_STALL] = values["stall_velocity_ratio"]
+    p[_k.P_MODE] = mode_code(values.get("mode", inputs.DEFAULT_MODE))
+    p[_k.P_POST_INFLATION] = values.get("post_inflation", inputs.DEFAULT_POST_INFLATION)
+    return np.ascontiguousarray(p.T)
 
 
 def _result(status_code: int, out: np.ndarray, history: pd.DataFrame | None) -> InflationResult:
     values: dict[str, float | int | str] = dict(zip(RESULT_COLUMNS, out.tolist()))
     for name in COUNT_COLUMNS:
         values[name] = int(values[name])
-    values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN])[()])
+    values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN:CONTINUED_COLUMN + 1])[0])
     return InflationResult(status=STATUS_NAMES[int(status_code)], history=history, **values)
 
 
@@ -282,6 +261,8 @@ def inflate(
     InflationResult
     """
     arguments = dict(locals())  # every parameter above, by name
+    import pandas as pd  # here: a run on arrays (the Monte Carlo's) does not load pandas
+
     p = parameter_matrix(complete_inputs(arguments) | numerics(arguments), 1)[0]
     out = np.empty(_k.N_OUT)
     empty_grid = np.empty(0)
@@ -336,18 +317,6 @@ def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
     return parameter_matrix(values, len(columns["k_t"]))
 
 
-def result_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
-    """The kernel's results (n, N_OUT) and status codes (n,) as named columns: ``status``
-    and the columns of :data:`RESULT_COLUMNS` (counts as int64, the statuses as text)."""
-    by_column = np.ascontiguousarray(np.asarray(out, dtype=float).T)
-    names = np.array([STATUS_NAMES[c] for c in sorted(STATUS_NAMES)], dtype=object)
-    columns = {"status": names[status], **dict(zip(RESULT_COLUMNS, by_column, strict=True))}
-    for name in COUNT_COLUMNS:
-        columns[name] = columns[name].astype(np.int64)
-    columns["continued_status"] = continued_status_names(by_column[CONTINUED_COLUMN])
-    return columns
-
-
 def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     """Integrate every row of ``cases``, in parallel over rows (numba ``prange``).
 
@@ -367,6 +336,8 @@ def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     :data:`RESULT_COLUMNS`. The thread count is numba's (``numba.set_num_threads``);
     the numbers do not depend on it.
     """
+    import pandas as pd
+
     out, status = run_kernel(batch_parameters(cases, **settings))
     return pd.DataFrame(result_columns(out, status), index=cases.index)
 
@@ -418,6 +389,8 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
     -------
     The results DataFrame of :func:`inflate_batch`, bit-identical to it.
     """
+    import pandas as pd
+
     out, status = run_kernel_bands(batch_parameters(cases, **settings), grid_t_star, grid_time,
                                    time_to_t_star, grid_t_normalized, force_scale, fx_edges,
                                    force_edges, counts)
@@ -483,7 +456,17 @@ def inflate_batch_history(
     :data:`HISTORY_COLUMNS`; NaN where a case had ended or, when normalized, where a case
     did not inflate).
     """
-    params = batch_parameters(cases, **settings)
+    import pandas as pd
+
+    out, status, hist = run_kernel_history(batch_parameters(cases, **settings), grid, normalized)
+    return pd.DataFrame(result_columns(out, status), index=cases.index), hist
+
+
+def run_kernel_history(params: np.ndarray, grid: np.ndarray,
+                       normalized: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The history kernel of :func:`inflate_batch_history` (whose ``grid`` and
+    ``normalized`` these are) on a parameter matrix (:func:`batch_parameters`); returns
+    (results, status codes) as :func:`run_kernel`, and the history array."""
     grid = np.asarray(grid, dtype=float)
     n = params.shape[0]
     if normalized:
@@ -495,5 +478,6 @@ def inflate_batch_history(
     status = np.empty(n, dtype=np.int64)
     hist = np.empty((n, grids.shape[1], _k.N_HIST))
     if n:
-        _k.integrate_batch_history(params, grids, out, status, hist, block_count(n))
-    return pd.DataFrame(result_columns(out, status), index=cases.index), hist
+        _k.integrate_batch_history(np.ascontiguousarray(params, dtype=float), grids, out, status,
+                                   hist, block_count(n))
+    return out, status, hist

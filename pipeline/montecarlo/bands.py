@@ -21,17 +21,26 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.model import api as model_api
 from pipeline.model.inputs import DEFAULT_MODE, DEFAULT_POST_INFLATION
-from pipeline.montecarlo.evaluate import Columns, case_result_columns, model_columns, simulate_case_columns
+from pipeline.montecarlo.evaluate import (
+    Columns,
+    LabelledColumns,
+    case_result_labels,
+    model_columns,
+    simulate_case_columns,
+)
 from pipeline.montecarlo.store import case_count, read_case_columns
 from pipeline.physics.dimensional import force_scale
 from pipeline.stats.quantile_bands import QuantileBands
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: The force-history bands: (axis, quantity).
 BAND_PAIRS = [("t_star", "f_x"), ("time_s", "force_N"), ("t_normalized", "f_x"),
@@ -126,14 +135,18 @@ def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
     and their force histories on the band grids added to ``counts``
     (:func:`new_chunk_counts`), from one integration per case in the grids' mode
     (:func:`simulate_columns_with_bands`)."""
-    return pd.DataFrame(simulate_columns_with_bands(cases, grids, counts))
+    import pandas as pd
+
+    return pd.DataFrame(model_api.as_text(simulate_columns_with_bands(cases, grids, counts)))
 
 
 def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[np.ndarray],
                                 block_size: int | None = None,
-                                on_cases: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+                                on_cases: Callable[[int], None] | None = None) -> LabelledColumns:
     """:func:`simulate_with_bands` on a table of cases, its results as one array per
-    column; the cases run in blocks of ``block_size`` (all at once when None),
+    column (the statuses as :class:`pipeline.model.labels.Labels`,
+    :func:`pipeline.montecarlo.evaluate.case_result_labels`); the cases run in blocks of
+    ``block_size`` (all at once when None),
     ``on_cases(n)`` called after each (the numbers do not depend on the blocks).
 
     The bands take the model's force: f_x, and f_x q0 S_p [N] (without the model-form
@@ -158,7 +171,7 @@ def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[n
         statuses.append(status)
         if on_cases is not None:
             on_cases(hi - lo)
-    return case_result_columns(cases, np.concatenate(outs), np.concatenate(statuses))
+    return case_result_labels(cases, np.concatenate(outs), np.concatenate(statuses))
 
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],

@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import socket
 import sys
-from collections import Counter
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -25,10 +24,12 @@ from pipeline.montecarlo.bands import (
     new_chunk_counts,
     simulate_columns_with_bands,
 )
+from pipeline.montecarlo.histories import ChunkSummary, summarise_chunk
 from pipeline.montecarlo.store import read_case_columns, write_chunk
 
-#: A chunk's task: (cases path, output folder, index, start, stop, band grid settings).
-ChunkTask = tuple[str, str, int, int, int, dict[str, Any]]
+#: A chunk's task: (cases path, output folder, index, start, stop, band grid settings,
+#: the highest-load candidates it reports).
+ChunkTask = tuple[str, str, int, int, int, dict[str, Any], int]
 #: Cases of a chunk computed between two progress reports (any size gives the same
 #: numbers: the band counts are integers).
 PROGRESS_BLOCK = 8192
@@ -44,15 +45,16 @@ def check_visible(cases_path: str, out_dir: str) -> None:
 
 
 def run_chunk(cases_path: str, out_dir: str, index: int, start: int, stop: int,
-              grids: dict[str, Any], numba_threads: int | None = None,
-              on_cases: Callable[[int], None] | None = None) -> dict[str, int]:
+              grids: dict[str, Any], n_highest: int = 0, numba_threads: int | None = None,
+              on_cases: Callable[[int], None] | None = None) -> ChunkSummary:
     """Compute chunk ``index`` (cases [start, stop)) and write its parts atomically.
 
     Everything it needs is read from ``cases_path`` (absolute), so that a remote worker
     receives an index range, not arrays. ``numba_threads`` sets the worker's thread count
     (dask runs one single-threaded worker per core). The cases run in blocks of
-    :data:`PROGRESS_BLOCK`, ``on_cases(n)`` called after each. Returns the chunk's status
-    counts.
+    :data:`PROGRESS_BLOCK`, ``on_cases(n)`` called after each. Returns what the end of
+    the run needs of the chunk (:class:`pipeline.montecarlo.histories.ChunkSummary`, with
+    its ``n_highest`` highest-load cases), so that it does not read the parts again.
     """
     check_visible(cases_path, out_dir)
     if numba_threads:
@@ -64,7 +66,9 @@ def run_chunk(cases_path: str, out_dir: str, index: int, start: int, stop: int,
     counts = new_chunk_counts(grid_settings)
     results = simulate_columns_with_bands(cases, grid_settings, counts, PROGRESS_BLOCK, on_cases)
     write_chunk(out_dir, index, results, band_part(grid_settings, counts, stop - start))
-    return dict(Counter(results["status"].tolist()))
+    status = results["status"]
+    return summarise_chunk(start, status.counts(), status.equals("inflated"),
+                           results["peak_force_N"], results["fx_max"], n_highest)
 
 
 class Progress:
@@ -102,11 +106,12 @@ class Progress:
             self.bar.close()
 
 
-def run_local(tasks: list[ChunkTask], progress: Progress) -> None:
+def run_local(tasks: list[ChunkTask], progress: Progress) -> dict[int, ChunkSummary]:
     """Run the chunks in this process: as many at a time as numba has threads, each on
     one thread (a chunk's reading, tables and writing then overlap another's kernel, and
     no kernel waits for an unevenly loaded thread), or one after another on all threads
     where numba's threading layer cannot serve several callers at once (workqueue).
+    Returns the chunks' summaries by index.
 
     The parts are the same either way (each chunk is computed on its own). On Ctrl-C the
     chunks not started are dropped and the running ones finish before the interrupt goes
@@ -115,23 +120,25 @@ def run_local(tasks: list[ChunkTask], progress: Progress) -> None:
     import numba
 
     threads = numba.get_num_threads()
+    summaries = {}
     if threads < 2 or len(tasks) < 2 or _threading_layer() not in ("omp", "tbb"):
         for args in tasks:
-            run_chunk(*args, on_cases=progress.cases)
+            summaries[args[2]] = run_chunk(*args, on_cases=progress.cases)
             progress.chunk(args[4] - args[3])
-        return
+        return summaries
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        futures = {pool.submit(run_chunk, *args, 1): args for args in tasks}
+        futures = {pool.submit(run_chunk, *args, numba_threads=1): args for args in tasks}
         try:
             for future in as_completed(futures):
                 args = futures[future]
-                future.result()
+                summaries[args[2]] = future.result()
                 progress.cases(args[4] - args[3])
                 progress.chunk(args[4] - args[3])
         except BaseException:
             for future in futures:
                 future.cancel()
             raise  # leaving the pool waits for the chunks already running
+    return summaries
 
 
 def _threading_layer() -> str:
@@ -144,10 +151,10 @@ def _threading_layer() -> str:
         return ""
 
 
-def run_dask(tasks: list[ChunkTask], progress: Progress,
-             scheduler: str | None = None, n_workers: int | None = None) -> None:
+def run_dask(tasks: list[ChunkTask], progress: Progress, scheduler: str | None = None,
+             n_workers: int | None = None) -> dict[int, ChunkSummary]:
     """Run the chunks on dask.distributed: a LocalCluster, or the scheduler at an address;
-    progress is reported per finished chunk.
+    progress is reported per finished chunk. Returns the chunks' summaries by index.
 
     Workers need the package installed and the output folder on a shared file system at
     the same absolute path; they receive (paths, index range, grid settings), never arrays.
@@ -161,15 +168,17 @@ def run_dask(tasks: list[ChunkTask], progress: Progress,
         cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
                                processes=True, dashboard_address=":0")
         client = Client(cluster)
+    summaries = {}
     try:
-        futures = {client.submit(run_chunk, *args, 1, pure=False, key=f"chunk-{args[2]:05d}"): args
-                   for args in tasks}
+        futures = {client.submit(run_chunk, *args, numba_threads=1, pure=False,
+                                 key=f"chunk-{args[2]:05d}"): args for args in tasks}
         for future in as_completed(futures):
             args = futures[future]
-            future.result()
+            summaries[args[2]] = future.result()
             progress.cases(args[4] - args[3])
             progress.chunk(args[4] - args[3])
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+    return summaries

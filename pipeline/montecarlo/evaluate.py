@@ -4,9 +4,9 @@ from the case columns, its results with case_id and their dimensional forms."""
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
-import pandas as pd
 
 from pipeline.model import api as model_api
 from pipeline.model.inputs import (
@@ -16,10 +16,15 @@ from pipeline.model.inputs import (
     NUMERICS_INPUTS,
 )
 from pipeline.physics.dimensional import dimensional_columns
-from pipeline.physics.model_form import MODEL_FORM_INPUTS, apply_model_form
+from pipeline.physics.model_form import MODEL_FORM_INPUTS, model_form_columns
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: A table of cases or results: a DataFrame, or column name -> one array of values per row.
-Columns = pd.DataFrame | Mapping[str, np.ndarray]
+Columns = Union["pd.DataFrame", Mapping[str, np.ndarray]]
+#: Results with their text columns (the statuses) as :class:`pipeline.model.labels.Labels`.
+LabelledColumns = dict[str, np.ndarray | model_api.Labels]
 
 #: The results that the model-form factors scale.
 MODEL_FORM_LOADS = ("peak_force_N", "inflation_time_s")
@@ -41,6 +46,8 @@ def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,
     (columns as read by :func:`pipeline.montecarlo.store.read_case_columns`), in the model's
     ``mode`` ("paper" or "continued", :data:`pipeline.model.inputs.MODES`) with the held
     phase ``post_inflation`` t_i* long [-] in the continued mode."""
+    import pandas as pd
+
     return pd.DataFrame(simulate_case_columns(cases, mode, post_inflation))
 
 
@@ -56,15 +63,19 @@ def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray) -> 
     """The results of ``cases`` from the kernel's results and status codes (row by row,
     :func:`pipeline.model.api.run_kernel`), one array per column: case_id, status, the
     model's results, their dimensional forms and the model-form factors applied to the
-    loads (:func:`pipeline.physics.model_form.apply_model_form`)."""
-    columns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
-               **model_api.result_columns(out, status)}
-    columns.update(dimensional_columns(columns, cases))
-    # apply_model_form takes frames: two small ones, of the loads and of the factors only.
-    index = pd.RangeIndex(len(columns["case_id"]))
-    loads = pd.DataFrame({name: columns[name] for name in MODEL_FORM_LOADS}, index=index)
-    factors = pd.DataFrame({name: np.asarray(cases[name], dtype=float)
-                            for name in MODEL_FORM_INPUTS if name in cases}, index=index)
-    for name, values in apply_model_form(loads, factors).items():
-        columns[name] = values.to_numpy()
+    loads (:func:`pipeline.physics.model_form.model_form_columns`)."""
+    return model_api.as_text(case_result_labels(cases, out, status))
+
+
+def case_result_labels(cases: Columns, out: np.ndarray, status: np.ndarray) -> LabelledColumns:
+    """:func:`case_result_columns` with the statuses as :class:`pipeline.model.labels.Labels`
+    (written to Parquet without a Python string per case)."""
+    columns: LabelledColumns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
+                                **model_api.result_label_columns(out, status)}
+    columns.update(dimensional_columns(columns, cases, columns["status"].equals("inflated")))
+    n = len(columns["case_id"])
+    factors = [np.asarray(cases[name], dtype=float) if name in cases else np.ones(n)
+               for name in MODEL_FORM_INPUTS]
+    columns.update(model_form_columns(*(columns[name] for name in MODEL_FORM_LOADS), *factors))
     return columns
+

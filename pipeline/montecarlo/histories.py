@@ -5,10 +5,11 @@ inflation)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
+import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
@@ -21,7 +22,7 @@ from pipeline.model.inputs import (
     PAPER_X0,
 )
 from pipeline.montecarlo.evaluate import model_columns
-from pipeline.montecarlo.store import read_case_columns
+from pipeline.montecarlo.store import read_case_columns, results_table
 from pipeline.physics.dimensional import force_scale
 
 #: Columns of histories.parquet, with units.
@@ -31,67 +32,120 @@ HISTORY_UNITS = {"case_id": "1", "selection": "", "t": "1", "time_s": "s", "t_no
                  "velocity_m_s": "m/s"}
 
 
-def select_histories(out: Path, n_highest: int, n_random: int, seed: int,
-                     n_points: int, mode: str = DEFAULT_MODE,
-                     post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
+@dataclass(frozen=True)
+class ChunkSummary:
+    """What the end of a simulation needs of a chunk's results, so that it does not read
+    them again: the chunk's status counts, which of its cases inflated, and its
+    candidates for the highest loads.
+
+    Attributes
+    ----------
+    start : case_id of the chunk's first case.
+    n_cases : cases of the chunk.
+    status_counts : cases by status, names in sorted order.
+    inflated : whether each case inflated, packed 8 to a byte (``np.packbits``).
+    highest_ids, highest_loads : the chunk's ``n_highest`` inflated cases of highest load
+        (:func:`highest_loads`), highest first, and their loads (peak_force_N [N], or
+        f_x0 [-] where the chunk has no force in newtons).
+    """
+
+    start: int
+    n_cases: int
+    status_counts: dict[str, int]
+    inflated: np.ndarray
+    highest_ids: np.ndarray
+    highest_loads: np.ndarray
+
+    def inflated_ids(self) -> np.ndarray:
+        """case_id of every inflated case, ascending."""
+        bits = np.unpackbits(self.inflated, count=self.n_cases).astype(bool)
+        return self.start + np.flatnonzero(bits)
+
+
+def summarise_chunk(start: int, status_counts: dict[str, int], inflated: np.ndarray,
+                    peak_force_N: np.ndarray, fx_max: np.ndarray, n_highest: int) -> ChunkSummary:
+    """The :class:`ChunkSummary` of the chunk of cases start, start + 1, ...: their status
+    counts, whether each inflated (bool), their peak_force_N [N] and fx_max [-]. The
+    inflated cases rank by peak_force_N, or by fx_max where none of them has a force in
+    newtons (a dimensionless experiment)."""
+    inflated = np.asarray(inflated, dtype=bool)
+    ids = start + np.flatnonzero(inflated)
+    force = np.asarray(peak_force_N, dtype=float)[inflated]
+    loads = force if np.isfinite(force).any() else np.asarray(fx_max, dtype=float)[inflated]
+    chosen = highest_loads(ids, loads, n_highest)
+    return ChunkSummary(int(start), int(inflated.size), dict(status_counts), np.packbits(inflated),
+                        ids[chosen], loads[chosen])
+
+
+def read_chunk_summary(part: Path, start: int, n_highest: int) -> ChunkSummary:
+    """The :class:`ChunkSummary` of a results part written before (a resumed run)."""
+    table = pq.read_table(part, columns=["status", "peak_force_N", "fx_max"])
+    status = table.column("status")
+    found = pc.value_counts(status)
+    counts = dict(sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist())))
+    inflated = pc.equal(status, "inflated").to_numpy(zero_copy_only=False)
+    return summarise_chunk(start, {str(k): int(v) for k, v in counts.items()}, inflated,
+                           table.column("peak_force_N").to_numpy(), table.column("fx_max").to_numpy(),
+                           n_highest)
+
+
+def highest_loads(ids: np.ndarray, loads: np.ndarray, n: int) -> np.ndarray:
+    """Positions of the ``n`` highest loads (NaN left out), highest first, ties by the
+    lower case_id in ``ids``. Applied to the candidates of every chunk, it gives the
+    overall highest: each of those is among its own chunk's highest."""
+    ranked = np.flatnonzero(~np.isnan(loads))
+    if ranked.size > n > 0:
+        threshold = np.partition(loads[ranked], ranked.size - n)[ranked.size - n]
+        ranked = ranked[loads[ranked] >= threshold]
+    order = np.lexsort((ids[ranked], -loads[ranked]))
+    return ranked[order][:max(n, 0)]
+
+
+def select_histories(out: Path, summaries: list[ChunkSummary], n_highest: int, n_random: int,
+                     seed: int, n_points: int, mode: str = DEFAULT_MODE,
+                     post_inflation: float = DEFAULT_POST_INFLATION) -> pa.Table:
     """Histories of the ``n_highest`` highest-load and of ``n_random`` randomly chosen
-    inflated cases of the finished results in ``out``, written to out/histories.parquet.
+    inflated cases of the finished results in ``out`` (the :class:`ChunkSummary` of every
+    chunk, in case order), written to out/histories.parquet.
 
     The random sample is drawn from ``seed`` (the experiment's, in a stream of its own),
-    among the inflated cases, and does not depend on chunking. Memory: only the case ids
-    and loads of the inflated cases are kept while the parts are scanned. ``mode`` and
+    among the inflated cases, and does not depend on chunking. ``mode`` and
     ``post_inflation`` are the model's, as in the results.
     """
-    ids, highest = _inflated_and_highest(out / "results", n_highest)
+    ids = np.concatenate([s.inflated_ids() for s in summaries]) if summaries \
+        else np.empty(0, dtype=np.int64)
+    candidates = np.concatenate([s.highest_ids for s in summaries]) if summaries else ids
+    loads = np.concatenate([s.highest_loads for s in summaries]) if summaries \
+        else np.empty(0)
+    highest = candidates[highest_loads(candidates, loads, n_highest)]
     rng = np.random.default_rng([seed, 0x5EED])
     pool = ids[~np.isin(ids, highest)]  # setdiff1d of ascending, unique ids, without a sort
     random_ids = np.sort(rng.choice(pool, size=min(n_random, len(pool)), replace=False)) \
         if len(pool) else np.empty(0, dtype=np.int64)
     chosen = np.concatenate([highest, random_ids]).astype(np.int64)
     selection = ["highest_load"] * len(highest) + ["random"] * len(random_ids)
-    frame = history_table(out / "cases.parquet", chosen, selection, n_points, mode,
+    table = history_table(out / "cases.parquet", chosen, selection, n_points, mode,
                           post_inflation)
-    io.write_parquet(out / "histories.parquet", frame, units=HISTORY_UNITS)
-    return frame
-
-
-def _inflated_and_highest(results_dir: Path, n_highest: int) -> tuple[np.ndarray, np.ndarray]:
-    """The case ids of the inflated cases, in case order, and of the ``n_highest`` with
-    the highest load, highest first (ties: the earlier case). A part whose inflated
-    cases have no force in newtons (a dimensionless experiment) ranks by f_x0 instead."""
-    ids, loads = [], []
-    for part in sorted(results_dir.glob("part-*.parquet")):
-        table = pq.read_table(part, columns=["case_id", "status", "peak_force_N", "fx_max"])
-        ok = table.filter(pc.equal(table.column("status"), "inflated"))
-        force = ok.column("peak_force_N").to_numpy()
-        load = force if np.isfinite(force).any() else ok.column("fx_max").to_numpy()
-        ids.append(ok.column("case_id").to_numpy())
-        loads.append(load)
-    if not ids:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    ids_all = np.concatenate(ids).astype(np.int64)
-    load_all = np.concatenate(loads).astype(float)
-    ranked = np.flatnonzero(~np.isnan(load_all))
-    if ranked.size > n_highest > 0:
-        threshold = np.partition(load_all[ranked], ranked.size - n_highest)[ranked.size - n_highest]
-        ranked = ranked[load_all[ranked] >= threshold]
-    order = np.lexsort((ranked, -load_all[ranked]))  # highest first, ties in case order
-    return ids_all, ids_all[ranked[order][:max(n_highest, 0)]]
+    io.write_parquet(out / "histories.parquet", table, units=HISTORY_UNITS)
+    return table
 
 
 def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
                   n_points: int, mode: str = DEFAULT_MODE,
-                  post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
+                  post_inflation: float = DEFAULT_POST_INFLATION) -> pa.Table:
     """Long table of histories, uniform in t / t_i from 0 to 1 (paper mode) or to
-    1 + post_inflation (continued mode), for the given cases."""
+    1 + post_inflation (continued mode), for the given cases (the columns of
+    :data:`HISTORY_UNITS`; all of them float when there are no cases)."""
     columns = list(HISTORY_UNITS)
     if len(case_ids) == 0:
-        return pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
+        return results_table({c: np.empty(0) for c in columns})
     cases = read_case_columns(cases_path, case_ids)
     end = 1.0 + post_inflation if mode == "continued" else 1.0
-    results, hist = model_api.inflate_batch_history(
-        pd.DataFrame(model_columns(cases)), np.linspace(0.0, end, n_points),
-        normalized=True, mode=mode, post_inflation=post_inflation)
+    params = model_api.batch_parameters(model_columns(cases), mode=mode,
+                                        post_inflation=post_inflation)
+    out, status, hist = model_api.run_kernel_history(params, np.linspace(0.0, end, n_points),
+                                                     normalized=True)
+    t_inflation = model_api.result_columns(out, status)["t_inflation"]
     case_of_row, point = np.nonzero(np.isfinite(hist[:, :, HISTORY_COLUMNS.index("t")]))
     rows = hist[case_of_row, point]
     table = {name: rows[:, j] for j, name in enumerate(HISTORY_COLUMNS)}
@@ -103,8 +157,8 @@ def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
         "case_id": np.asarray(case_ids, dtype=np.int64)[case_of_row],
         "selection": np.asarray(selection, dtype=object)[case_of_row],
         "time_s": t * rp / v0,
-        "t_normalized": t / results["t_inflation"].to_numpy()[case_of_row],
+        "t_normalized": t / t_inflation[case_of_row],
         "force_N": table["f_x"] * force_scale(cases)[case_of_row],
         "x0": x0[case_of_row], "rp_m": rp, "velocity_m_s": v0,
     })
-    return pd.DataFrame({name: table[name] for name in columns})
+    return results_table({name: np.ascontiguousarray(table[name]) for name in columns})

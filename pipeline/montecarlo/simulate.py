@@ -44,7 +44,7 @@ from pipeline.model.inputs import DEFAULT_POST_INFLATION, MODES
 from pipeline.montecarlo import store
 from pipeline.montecarlo.bands import BAND_PART_FIELDS, band_grids_from_pilot
 from pipeline.montecarlo.engines import Progress, run_dask, run_local
-from pipeline.montecarlo.histories import select_histories
+from pipeline.montecarlo.histories import read_chunk_summary, select_histories
 from pipeline.params import load_params, settings_from_params
 
 __all__ = ["SimulationInterrupted", "SimulationSettings", "simulate", "simulate_stage_settings"]
@@ -170,8 +170,8 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
             "band_part_fields": list(BAND_PART_FIELDS)}
     store.prepare(out, plan)
     done = store.done_chunks(out)
-    todo = [(str(cases_path), str(out), i, lo, hi, asdict(grids)) for i, lo, hi in chunks
-            if i not in done]
+    todo = [(str(cases_path), str(out), i, lo, hi, asdict(grids), settings.n_highest)
+            for i, lo, hi in chunks if i not in done]
     if done:
         log(f"simulate: resuming: {len(done)} of {len(chunks)} chunks already done")
     start = time.perf_counter()
@@ -179,15 +179,21 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
                         len(chunks), len(done), "simulate")
     try:
         if engine == "local":
-            run_local(todo, progress)
+            summaries = run_local(todo, progress)
         else:
-            run_dask(todo, progress, scheduler=scheduler)
+            summaries = run_dask(todo, progress, scheduler=scheduler)
     finally:
         progress.close()
     elapsed = time.perf_counter() - start
 
-    counts = store.status_counts(out / "results")
-    select_histories(out, settings.n_highest, settings.n_random, settings.seed,
+    ordered = [summaries[i] if i in summaries else
+               read_chunk_summary(out / "results" / store.part_name(i), lo, settings.n_highest)
+               for i, lo, _ in chunks]
+    counts: dict[str, int] = {}
+    for summary in ordered:  # first seen first, as the parts are read in order
+        for name, count in summary.status_counts.items():
+            counts[name] = counts.get(name, 0) + count
+    select_histories(out, ordered, settings.n_highest, settings.n_random, settings.seed,
                      settings.history_points, settings.mode, settings.post_inflation)
     manifest = {
         "complete": True, "n_cases": n_cases, "n_chunks": len(chunks),

@@ -26,20 +26,22 @@ import os
 import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from pipeline import io
 from pipeline.contracts.plan import check_results_match_cases
 from pipeline.errors import InputError
 from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
+from pipeline.model.labels import Labels
 from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, MODEL_FORM_RESULTS
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Columns of a results part, with units.
 RESULT_UNITS = {"case_id": "1", "status": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS}
@@ -152,12 +154,19 @@ def write_chunk(out_dir: str | os.PathLike, index: int, results: Mapping[str, np
                      units=RESULT_UNITS)
 
 
-def results_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
+def results_table(columns: Mapping[str, np.ndarray | Labels]) -> pa.Table:
     """The Arrow table of results columns, as pandas would convert them: text (object
-    arrays) as large strings, NaN as null."""
-    arrays = [pa.array(values, type=pa.large_string()) if values.dtype == object
-              else pa.array(values, from_pandas=True) for values in columns.values()]
-    return pa.Table.from_arrays(arrays, names=list(columns))
+    arrays, or :class:`pipeline.model.labels.Labels`) as large strings, NaN as null."""
+    return pa.Table.from_arrays([_arrow_column(values) for values in columns.values()],
+                                names=list(columns))
+
+
+def _arrow_column(values: np.ndarray | Labels) -> pa.Array:
+    if isinstance(values, Labels):  # the names taken by code: no Python string per row
+        return pa.array(values.names, type=pa.large_string()).take(values.codes)
+    if values.dtype == object:
+        return pa.array(values, type=pa.large_string())
+    return pa.array(values, from_pandas=True)
 
 
 #: Time stamp of every member of a bands part: the zip format stores one, np.savez the
@@ -216,18 +225,10 @@ def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
 # ---------------------------------------------------------------------------------------
 # Reading results
 # ---------------------------------------------------------------------------------------
-def status_counts(results_dir: Path) -> dict[str, int]:
-    """Cases by status over every results part."""
-    counts: dict[str, int] = {}
-    for part in sorted(results_dir.glob("part-*.parquet")):
-        found = pc.value_counts(pq.read_table(part, columns=["status"]).column("status"))
-        for name, c in sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist())):
-            counts[str(name)] = counts.get(str(name), 0) + int(c)
-    return counts
-
-
 def iter_results(results_dir: str | os.PathLike, columns: list[str] | None = None) -> Iterator[pd.DataFrame]:
     """The results parts in case order, one DataFrame per part."""
+    import pandas  # noqa: F401  (to_pandas needs it; a simulation itself does not load it)
+
     for part in sorted(Path(results_dir).glob("part-*.parquet")):
         yield pq.read_table(part, columns=columns).to_pandas()
 
@@ -236,6 +237,8 @@ def read_results(out_dir: str | os.PathLike, columns: Iterable[str] | None = Non
     """All results of a finished simulation; refuses an unfinished one, or one computed
     from other cases than the ``cases.parquet`` beside it
     (:func:`pipeline.contracts.plan.check_results_match_cases`)."""
+    import pandas as pd
+
     out = Path(out_dir)
     check_results_match_cases(out)
     return pd.concat(list(iter_results(out / "results", list(columns) if columns else None)),

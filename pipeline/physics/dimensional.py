@@ -12,9 +12,12 @@ References
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Columns of a case that the conversion reads: R_p [m], V_0 [m/s], q_0 [Pa], S_p [m^2].
 DIMENSIONAL_INPUTS = ["rp_m", "velocity_m_s", "dynamic_pressure_Pa", "sp_m2"]
@@ -65,16 +68,19 @@ def force_scale(cases: pd.DataFrame | Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 def dimensional_columns(results: pd.DataFrame | Mapping[str, np.ndarray],
-                        cases: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+                        cases: pd.DataFrame | Mapping[str, np.ndarray],
+                        inflated: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The columns of :data:`DIMENSIONAL_RESULTS`, in its order, from the dimensionless
     results [1] of the cases (each a DataFrame or a mapping of column names to arrays,
     row by row alike): time [s] = t* R_p / V0, force [N] = f_x q0 S_p, distance [m] =
     x_f R_p, velocity [m/s] = u V0; the quantities at full inflation for inflated cases
-    only (NaN otherwise)."""
+    only (NaN otherwise). ``inflated`` marks those cases (bool per row), when given;
+    otherwise they are those whose ``status`` is "inflated"."""
     rp = np.asarray(cases["rp_m"], dtype=float)
     v0 = np.asarray(cases["velocity_m_s"], dtype=float)
     scale = force_scale(cases)
-    inflated = np.asarray(results["status"]) == "inflated"
+    if inflated is None:
+        inflated = np.asarray(results["status"]) == "inflated"
     return {
         "inflation_time_s": np.asarray(results["t_inflation"]) * rp / v0,
         "peak_force_N": result_column(results, "fx_peak") * scale,

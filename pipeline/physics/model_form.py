@@ -9,8 +9,12 @@ has factors of 1: its loads are the model's alone.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Columns of a case that carry the factors [-].
 MODEL_FORM_INPUTS = ["model_form_force_factor", "model_form_time_factor"]
@@ -31,6 +35,21 @@ def case_factor(cases: pd.DataFrame, column: str) -> np.ndarray:
     return cases[column].to_numpy(dtype=float)
 
 
+def model_form_columns(peak_force_model_N: np.ndarray, inflation_time_model_s: np.ndarray,
+                       force_factor: np.ndarray, time_factor: np.ndarray) -> dict[str, np.ndarray]:
+    """The model's peak force [N] and inflation time [s] with the cases' model-form factors
+    [-], as one array per column in this order: ``peak_force_N`` [N] and
+    ``inflation_time_s`` [s] times their factors, then the columns of
+    :data:`MODEL_FORM_RESULTS` (the model's own values and the factors)."""
+    force_model = np.asarray(peak_force_model_N, dtype=float)
+    time_model = np.asarray(inflation_time_model_s, dtype=float)
+    force = np.asarray(force_factor, dtype=float)
+    time = np.asarray(time_factor, dtype=float)
+    return {"peak_force_N": force_model * force, "inflation_time_s": time_model * time,
+            "peak_force_model_N": force_model, "inflation_time_model_s": time_model,
+            "model_form_factor": force, "model_form_time_factor": time}
+
+
 def apply_model_form(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFrame:
     """Multiply the model's peak force and inflation time by each case's model-form factors.
 
@@ -45,18 +64,17 @@ def apply_model_form(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFrame
     A copy of ``results`` with ``peak_force_model_N`` [N] and ``inflation_time_model_s``
     [s] (the model's own values), ``model_form_factor`` (the force factor) and
     ``model_form_time_factor`` [-], and ``peak_force_N`` [N] and ``inflation_time_s`` [s]
-    times their factors.
+    times their factors (:func:`model_form_columns`).
     """
-    force = case_factor(cases, "model_form_force_factor")
-    time = case_factor(cases, "model_form_time_factor")
-    out = results.copy()
     # The model's own values, kept once: applying the factors again does not compound them.
-    if "peak_force_model_N" not in out:
-        out["peak_force_model_N"] = results["peak_force_N"].to_numpy(dtype=float)
-    if "inflation_time_model_s" not in out:
-        out["inflation_time_model_s"] = results["inflation_time_s"].to_numpy(dtype=float)
-    out["model_form_factor"] = force
-    out["model_form_time_factor"] = time
-    out["peak_force_N"] = out["peak_force_model_N"].to_numpy() * force
-    out["inflation_time_s"] = out["inflation_time_model_s"].to_numpy() * time
+    force_model = results["peak_force_model_N" if "peak_force_model_N" in results else "peak_force_N"]
+    time_model = results["inflation_time_model_s" if "inflation_time_model_s" in results
+                         else "inflation_time_s"]
+    columns = model_form_columns(force_model, time_model,
+                                 case_factor(cases, "model_form_force_factor"),
+                                 case_factor(cases, "model_form_time_factor"))
+    out = results.copy()
+    for name in ("peak_force_model_N", "inflation_time_model_s", "model_form_factor",
+                 "model_form_time_factor", "peak_force_N", "inflation_time_s"):
+        out[name] = columns[name]
     return out
