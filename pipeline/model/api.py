@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 
 from pipeline.model import inputs
 from pipeline.model import kernel as _k
@@ -51,9 +51,6 @@ from pipeline.model.results import (
     result_label_columns,
 )
 
-if TYPE_CHECKING:
-    import pandas as pd
-
 __all__ = [
     "CONTINUED_STATUS_MEANINGS",
     "CONTINUED_STATUS_NAMES",
@@ -78,7 +75,6 @@ __all__ = [
     "result_label_columns",
     "run_kernel",
     "run_kernel_bands",
-    "run_kernel_history",
 ]
 
 #: The kernel's code of each mode of :data:`MODES`.
@@ -261,8 +257,6 @@ def inflate(
     InflationResult
     """
     arguments = dict(locals())  # every parameter above, by name
-    import pandas as pd  # here: a run on arrays (the Monte Carlo's) does not load pandas
-
     p = parameter_matrix(complete_inputs(arguments) | numerics(arguments), 1)[0]
     out = np.empty(_k.N_OUT)
     empty_grid = np.empty(0)
@@ -336,8 +330,6 @@ def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     :data:`RESULT_COLUMNS`. The thread count is numba's (``numba.set_num_threads``);
     the numbers do not depend on it.
     """
-    import pandas as pd
-
     out, status = run_kernel(batch_parameters(cases, **settings))
     return pd.DataFrame(result_columns(out, status), index=cases.index)
 
@@ -389,8 +381,6 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
     -------
     The results DataFrame of :func:`inflate_batch`, bit-identical to it.
     """
-    import pandas as pd
-
     out, status = run_kernel_bands(batch_parameters(cases, **settings), grid_t_star, grid_time,
                                    time_to_t_star, grid_t_normalized, force_scale, fx_edges,
                                    force_edges, counts)
@@ -456,17 +446,7 @@ def inflate_batch_history(
     :data:`HISTORY_COLUMNS`; NaN where a case had ended or, when normalized, where a case
     did not inflate).
     """
-    import pandas as pd
-
-    out, status, hist = run_kernel_history(batch_parameters(cases, **settings), grid, normalized)
-    return pd.DataFrame(result_columns(out, status), index=cases.index), hist
-
-
-def run_kernel_history(params: np.ndarray, grid: np.ndarray,
-                       normalized: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The history kernel of :func:`inflate_batch_history` (whose ``grid`` and
-    ``normalized`` these are) on a parameter matrix (:func:`batch_parameters`); returns
-    (results, status codes) as :func:`run_kernel`, and the history array."""
+    params = batch_parameters(cases, **settings)
     grid = np.asarray(grid, dtype=float)
     n = params.shape[0]
     if normalized:
@@ -478,6 +458,5 @@ def run_kernel_history(params: np.ndarray, grid: np.ndarray,
     status = np.empty(n, dtype=np.int64)
     hist = np.empty((n, grids.shape[1], _k.N_HIST))
     if n:
-        _k.integrate_batch_history(np.ascontiguousarray(params, dtype=float), grids, out, status,
-                                   hist, block_count(n))
-    return out, status, hist
+        _k.integrate_batch_history(params, grids, out, status, hist, block_count(n))
+    return pd.DataFrame(result_columns(out, status), index=cases.index), hist

@@ -91,9 +91,18 @@ def as_text(columns: Mapping[str, np.ndarray | Labels]) -> dict[str, np.ndarray]
 
 def result_label_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray | Labels]:
     """:func:`result_columns` with the statuses as :class:`Labels`."""
-    by_column = np.ascontiguousarray(np.asarray(out, dtype=float).T)
+    by_column = _by_column(np.asarray(out, dtype=float))
     columns = {"status": status_labels(status), **dict(zip(RESULT_COLUMNS, by_column, strict=True))}
     for name in COUNT_COLUMNS:
         columns[name] = columns[name].astype(np.int64)
     columns["continued_status"] = continued_status_labels(by_column[CONTINUED_COLUMN])
+    return columns
+
+
+def _by_column(rows: np.ndarray, block: int = 1024) -> np.ndarray:
+    """A (n, m) array as its transpose, C-contiguous: copied a block of rows at a time,
+    which the cache holds (a transposed copy of the whole strides through all of it)."""
+    columns = np.empty((rows.shape[1], rows.shape[0]), dtype=rows.dtype)
+    for lo in range(0, rows.shape[0], block):
+        columns[:, lo:lo + block] = rows[lo:lo + block].T
     return columns

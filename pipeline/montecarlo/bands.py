@@ -21,9 +21,9 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.model import api as model_api
@@ -38,9 +38,6 @@ from pipeline.montecarlo.evaluate import (
 from pipeline.montecarlo.store import case_count, read_case_columns
 from pipeline.physics.dimensional import force_scale
 from pipeline.stats.quantile_bands import QuantileBands
-
-if TYPE_CHECKING:
-    import pandas as pd
 
 #: The force-history bands: (axis, quantity).
 BAND_PAIRS = [("t_star", "f_x"), ("time_s", "force_N"), ("t_normalized", "f_x"),
@@ -135,8 +132,6 @@ def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
     and their force histories on the band grids added to ``counts``
     (:func:`new_chunk_counts`), from one integration per case in the grids' mode
     (:func:`simulate_columns_with_bands`)."""
-    import pandas as pd
-
     return pd.DataFrame(model_api.as_text(simulate_columns_with_bands(cases, grids, counts)))
 
 

@@ -26,9 +26,10 @@ import os
 import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -39,9 +40,6 @@ from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
 from pipeline.model.labels import Labels
 from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, MODEL_FORM_RESULTS
-
-if TYPE_CHECKING:
-    import pandas as pd
 
 #: Columns of a results part, with units.
 RESULT_UNITS = {"case_id": "1", "status": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS}
@@ -227,8 +225,6 @@ def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
 # ---------------------------------------------------------------------------------------
 def iter_results(results_dir: str | os.PathLike, columns: list[str] | None = None) -> Iterator[pd.DataFrame]:
     """The results parts in case order, one DataFrame per part."""
-    import pandas  # noqa: F401  (to_pandas needs it; a simulation itself does not load it)
-
     for part in sorted(Path(results_dir).glob("part-*.parquet")):
         yield pq.read_table(part, columns=columns).to_pandas()
 
@@ -237,8 +233,6 @@ def read_results(out_dir: str | os.PathLike, columns: Iterable[str] | None = Non
     """All results of a finished simulation; refuses an unfinished one, or one computed
     from other cases than the ``cases.parquet`` beside it
     (:func:`pipeline.contracts.plan.check_results_match_cases`)."""
-    import pandas as pd
-
     out = Path(out_dir)
     check_results_match_cases(out)
     return pd.concat(list(iter_results(out / "results", list(columns) if columns else None)),

@@ -9,12 +9,8 @@ has factors of 1: its loads are the model's alone.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
-
-if TYPE_CHECKING:
-    import pandas as pd
+import pandas as pd
 
 #: Columns of a case that carry the factors [-].
 MODEL_FORM_INPUTS = ["model_form_force_factor", "model_form_time_factor"]
