@@ -19,7 +19,7 @@ curves:
 
 # Monte Carlo runs (stage simulate): chunking, force-history bands, kept histories.
 simulate:
-  chunk_size: 10000
+  chunk_size: 65536           # cases per chunk: one row group of cases.parquet as sample writes it
   mode: continued             # after full inflation hold the canopy at r_c = 1 and go on (paper: stop there)
   post_inflation: 1.0         # the held phase: as long again as the opening, t* to 2 t_i*
   band_points: 121            # grid points on t* and on time [s]

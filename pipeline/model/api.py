@@ -69,6 +69,7 @@ __all__ = [
     "inflate_batch_bands",
     "inflate_batch_history",
     "new_band_counts",
+    "new_results",
     "numerics",
     "parameter_matrix",
     "result_columns",
@@ -100,6 +101,8 @@ PARAMETER_SLOTS: dict[str, int] = {
     "t_max": _k.P_T_MAX,
     "max_steps": _k.P_MAX_STEPS,
 }
+#: Rows of the parameter matrix filled at a time (:func:`parameter_matrix`).
+PARAMETER_BLOCK = 2048
 #: Numerics that a column of a batch may set row by row.
 ROW_NUMERICS = (*NUMERICS_INPUTS, "max_steps")
 
@@ -171,16 +174,19 @@ def parameter_matrix(values: Mapping[str, float | str | np.ndarray], n_cases: in
     """The kernel's parameter matrix (n_cases, N_PARAMS) from every input and numerics
     setting (numbers, or arrays of n_cases values). The mode (by name) and
     post_inflation take their defaults where absent."""
-    # Filled a parameter per row, then transposed in one copy: writing the columns of a
-    # row-major matrix one by one strides through all of it once per parameter.
-    p = np.empty((_k.N_PARAMS, n_cases))
-    for name, slot in PARAMETER_SLOTS.items():
-        p[slot] = values[name]
-    p[_k.P_R_COLLAPSE] = values["collapse_fraction"] * values["r0"]
-    p[_k.P_U_STALL] = values["stall_velocity_ratio"]
-    p[_k.P_MODE] = mode_code(values.get("mode", inputs.DEFAULT_MODE))
-    p[_k.P_POST_INFLATION] = values.get("post_inflation", inputs.DEFAULT_POST_INFLATION)
-    return np.ascontiguousarray(p.T)
+    slots = [(slot, values[name]) for name, slot in PARAMETER_SLOTS.items()] + [
+        (_k.P_R_COLLAPSE, values["collapse_fraction"] * values["r0"]),
+        (_k.P_U_STALL, values["stall_velocity_ratio"]),
+        (_k.P_MODE, mode_code(values.get("mode", inputs.DEFAULT_MODE))),
+        (_k.P_POST_INFLATION, values.get("post_inflation", inputs.DEFAULT_POST_INFLATION))]
+    p = np.empty((n_cases, _k.N_PARAMS))
+    # Filled a block of rows at a time, which the cache holds: a column at a time would
+    # stride through the whole matrix once per parameter.
+    for lo in range(0, n_cases, PARAMETER_BLOCK):
+        hi = min(lo + PARAMETER_BLOCK, n_cases)
+        for slot, value in slots:
+            p[lo:hi, slot] = value[lo:hi] if np.ndim(value) else value
+    return p
 
 
 def _result(status_code: int, out: np.ndarray, history: pd.DataFrame | None) -> InflationResult:
@@ -338,11 +344,16 @@ def run_kernel(params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Run the batch kernel on a parameter matrix; returns (results, status codes)."""
     params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
-    out = np.empty((n, _k.N_OUT))
-    status = np.empty(n, dtype=np.int64)
+    out, status = new_results(n)
     if n:
         _k.integrate_batch(params, out, status, block_count(n))
     return out, status
+
+
+def new_results(n_cases: int) -> tuple[np.ndarray, np.ndarray]:
+    """Arrays for the kernel's results of ``n_cases`` cases: (n, N_OUT) float64 and the
+    status codes (n,) int64, uninitialised."""
+    return np.empty((n_cases, _k.N_OUT)), np.empty(n_cases, dtype=np.int64)
 
 
 def new_band_counts(n_grid: int, n_edges: int) -> np.ndarray:
@@ -390,14 +401,20 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
 def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.ndarray,
                      time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
                      force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
-                     counts: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+                     counts: Sequence[np.ndarray], out: np.ndarray | None = None,
+                     status: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The band kernel of :func:`inflate_batch_bands` (whose arguments these are) on a
     parameter matrix (:func:`batch_parameters`); returns (results, status codes) as
-    :func:`run_kernel`."""
+    :func:`run_kernel`, written into ``out`` (float64, C-contiguous (n, N_OUT)) and
+    ``status`` (int64 (n,)) when given (rows of a larger table, without a copy)."""
     params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
-    out = np.empty((n, _k.N_OUT))
-    status = np.empty(n, dtype=np.int64)
+    if out is None or status is None:
+        out, status = new_results(n)
+    if out.shape != (n, _k.N_OUT) or out.dtype != np.float64 or not out.flags.c_contiguous \
+            or status.shape != (n,) or status.dtype != np.int64 or not status.flags.c_contiguous:
+        raise ValueError(f"out, status: expected C-contiguous float64 {(n, _k.N_OUT)} and int64 "
+                         f"({n},), got {out.dtype} {out.shape} and {status.dtype} {status.shape}")
     axes = [np.ascontiguousarray(a, dtype=float) for a in (grid_t_star, grid_time, grid_t_normalized)]
     edges = [np.ascontiguousarray(e, dtype=float) for e in (fx_edges, force_edges)]
     expected = [(axes[0].size, edges[0].size), (axes[1].size, edges[1].size),

@@ -156,17 +156,15 @@ def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[n
     fx_edges, force_edges = grids.edges("f_x"), grids.edges("force_N")
     to_t_star, scale = time_to_t_star(cases), force_scale(cases)
     step = block_size or max(n, 1)
-    outs, statuses = [], []
+    out, status = model_api.new_results(n)
     for lo in range(0, max(n, 1), step):
         hi = min(lo + step, n)
-        out, status = model_api.run_kernel_bands(
-            params[lo:hi], t_star, time_s, to_t_star[lo:hi], t_normalized, scale[lo:hi],
-            fx_edges, force_edges, counts)
-        outs.append(out)
-        statuses.append(status)
+        model_api.run_kernel_bands(params[lo:hi], t_star, time_s, to_t_star[lo:hi], t_normalized,
+                                   scale[lo:hi], fx_edges, force_edges, counts, out[lo:hi],
+                                   status[lo:hi])
         if on_cases is not None:
             on_cases(hi - lo)
-    return case_result_labels(cases, np.concatenate(outs), np.concatenate(statuses))
+    return case_result_labels(cases, out, status)
 
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],

@@ -62,7 +62,8 @@ class SimulationSettings:
 
     Attributes
     ----------
-    chunk_size : cases per chunk (a results part).
+    chunk_size : cases per chunk (a results part); by default one row group of the cases
+        file as the sample stage writes it, so that each group is decoded once.
     mode : the model's mode (:data:`pipeline.model.inputs.MODES`): "continued" (after
         full inflation the canopy is held at r_c = 1 and the history goes on, so that
         every case has its force through and after its peak; peak_force_N is then the
@@ -78,7 +79,7 @@ class SimulationSettings:
     seed : seed of the random sample (the experiment's).
     """
 
-    chunk_size: int = 10_000
+    chunk_size: int = 65_536
     mode: str = "continued"
     post_inflation: float = DEFAULT_POST_INFLATION
     band_points: int = 201

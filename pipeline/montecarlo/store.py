@@ -110,9 +110,9 @@ def _row_group(cases_path: str | os.PathLike, pf: pq.ParquetFile, group: int,
     key = (os.path.abspath(cases_path), stat.st_size, stat.st_mtime_ns, group, tuple(columns))
     table = _LAST_ROW_GROUP.get(key)
     if table is None:
+        _LAST_ROW_GROUP.clear()  # first: its memory is then reused for the next group
         # One thread: the other cores run the kernel on other chunks meanwhile.
         table = pf.read_row_group(group, columns=columns, use_threads=False)
-        _LAST_ROW_GROUP.clear()
         _LAST_ROW_GROUP[key] = table
     return table
 
