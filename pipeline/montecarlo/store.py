@@ -68,7 +68,8 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     need, from only the row groups that hold them (a range of rows is sliced from them,
     not copied). Missing dimensional columns are NaN."""
     rows = np.asarray(rows, dtype=np.int64)
-    pf = pq.ParquetFile(cases_path)
+    # Mapped, not read: the row groups are decoded from the page cache without a copy.
+    pf = pq.ParquetFile(cases_path, memory_map=True)
     present = set(pf.schema_arrow.names)
     wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS]
               if c in present]
@@ -164,6 +165,8 @@ def _arrow_column(values: np.ndarray | Labels) -> pa.Array:
         return pa.array(values.names, type=pa.large_string()).take(values.codes)
     if values.dtype == object:
         return pa.array(values, type=pa.large_string())
+    if values.dtype.kind == "f" and not np.isnan(values).any():
+        return pa.array(values)  # no NaN to make null: the array wrapped, not scanned again
     return pa.array(values, from_pandas=True)
 
 
