@@ -141,30 +141,52 @@ def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[n
     """:func:`simulate_with_bands` on a table of cases, its results as one array per
     column (the statuses as :class:`pipeline.model.labels.Labels`,
     :func:`pipeline.montecarlo.evaluate.case_result_labels`); the cases run in blocks of
-    ``block_size`` (all at once when None),
-    ``on_cases(n)`` called after each (the numbers do not depend on the blocks).
+    ``block_size`` (all at once when None), ``on_cases(n)`` called after each (the
+    numbers do not depend on the blocks): :class:`BandPass`.
+    """
+    band_pass = BandPass(cases, grids)
+    step = block_size or max(band_pass.n_cases, 1)
+    for lo in range(0, band_pass.n_cases, step):
+        hi = min(lo + step, band_pass.n_cases)
+        band_pass.run(lo, hi, counts)
+        if on_cases is not None:
+            on_cases(hi - lo)
+    return band_pass.results()
+
+
+class BandPass:
+    """The one integration of every case of a table, with its force on the band grids,
+    run block by block: any blocks of cases, in any order and on any thread (each with
+    counts of its own or in turn), each block's results written in place.
 
     The bands take the model's force: f_x, and f_x q0 S_p [N] (without the model-form
     factors, which apply to the scalar loads only). On the time axis [s] a case's t* is
     t V0 / R_p; on t / t_i, t is in units of the case's own t_i*, so that a case that
     does not inflate has no value there.
     """
-    params = model_api.batch_parameters(model_columns(cases), mode=grids.mode,
-                                        post_inflation=grids.post_inflation)
-    n = params.shape[0]
-    t_star, time_s, t_normalized = (grids.axis(a) for a in ("t_star", "time_s", "t_normalized"))
-    fx_edges, force_edges = grids.edges("f_x"), grids.edges("force_N")
-    to_t_star, scale = time_to_t_star(cases), force_scale(cases)
-    step = block_size or max(n, 1)
-    out, status = model_api.new_results(n)
-    for lo in range(0, max(n, 1), step):
-        hi = min(lo + step, n)
-        model_api.run_kernel_bands(params[lo:hi], t_star, time_s, to_t_star[lo:hi], t_normalized,
-                                   scale[lo:hi], fx_edges, force_edges, counts, out[lo:hi],
-                                   status[lo:hi])
-        if on_cases is not None:
-            on_cases(hi - lo)
-    return case_result_labels(cases, out, status)
+
+    def __init__(self, cases: Columns, grids: BandGrids) -> None:
+        self.cases = cases
+        self.params = model_api.batch_parameters(model_columns(cases), mode=grids.mode,
+                                                 post_inflation=grids.post_inflation)
+        self.n_cases = self.params.shape[0]
+        self.axes = [grids.axis(a) for a in ("t_star", "time_s", "t_normalized")]
+        self.edges = [grids.edges("f_x"), grids.edges("force_N")]
+        self.to_t_star, self.scale = time_to_t_star(cases), force_scale(cases)
+        self.out, self.status = model_api.new_results(self.n_cases)
+
+    def run(self, lo: int, hi: int, counts: list[np.ndarray]) -> None:
+        """Integrate cases lo..hi-1, their band values added to ``counts``
+        (:func:`new_chunk_counts`)."""
+        t_star, time_s, t_normalized = self.axes
+        model_api.run_kernel_bands(self.params[lo:hi], t_star, time_s, self.to_t_star[lo:hi],
+                                   t_normalized, self.scale[lo:hi], *self.edges, counts,
+                                   self.out[lo:hi], self.status[lo:hi])
+
+    def results(self) -> LabelledColumns:
+        """The results of every case, once every block has run
+        (:func:`pipeline.montecarlo.evaluate.case_result_labels`)."""
+        return case_result_labels(self.cases, self.out, self.status)
 
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],

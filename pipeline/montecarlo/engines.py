@@ -8,22 +8,19 @@ count or grouping of cases), so the parts are the same whatever the engine.
 from __future__ import annotations
 
 import os
+import queue
 import socket
 import sys
+import threading
+from collections import deque
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.montecarlo.bands import (
-    BandGrids,
-    band_part,
-    new_chunk_counts,
-    simulate_columns_with_bands,
-)
+from pipeline.montecarlo.bands import BandGrids, BandPass, band_part, new_chunk_counts
 from pipeline.montecarlo.histories import ChunkSummary, summarise_chunk
 from pipeline.montecarlo.store import read_case_columns, write_chunk
 
@@ -56,16 +53,38 @@ def run_chunk(cases_path: str, out_dir: str, index: int, start: int, stop: int,
     the run needs of the chunk (:class:`pipeline.montecarlo.histories.ChunkSummary`, with
     its ``n_highest`` highest-load cases), so that it does not read the parts again.
     """
-    check_visible(cases_path, out_dir)
     if numba_threads:
         import numba
 
         numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
-    cases = read_case_columns(cases_path, np.arange(start, stop))
-    grid_settings = BandGrids(**grids)
+    band_pass, grid_settings = start_chunk(cases_path, out_dir, start, stop, grids)
     counts = new_chunk_counts(grid_settings)
-    results = simulate_columns_with_bands(cases, grid_settings, counts, PROGRESS_BLOCK, on_cases)
-    write_chunk(out_dir, index, results, band_part(grid_settings, counts, stop - start))
+    for lo in range(0, band_pass.n_cases, PROGRESS_BLOCK):
+        hi = min(lo + PROGRESS_BLOCK, band_pass.n_cases)
+        band_pass.run(lo, hi, counts)
+        if on_cases is not None:
+            on_cases(hi - lo)
+    return finish_chunk(out_dir, index, start, band_pass, grid_settings, [counts], n_highest)
+
+
+def start_chunk(cases_path: str, out_dir: str, start: int, stop: int,
+                grids: dict[str, Any]) -> tuple[BandPass, BandGrids]:
+    """The band pass of the cases [start, stop) (read from ``cases_path``), ready to run,
+    and the band grids; refuses paths this process cannot see."""
+    check_visible(cases_path, out_dir)
+    grid_settings = BandGrids(**grids)
+    return BandPass(read_case_columns(cases_path, np.arange(start, stop)), grid_settings), grid_settings
+
+
+def finish_chunk(out_dir: str, index: int, start: int, band_pass: BandPass, grids: BandGrids,
+                 counts: list[list[np.ndarray]], n_highest: int) -> ChunkSummary:
+    """Write chunk ``index`` once every block of its band pass has run, its band counts
+    those of each thread that ran some (:func:`new_chunk_counts`, summed: integer sums do
+    not depend on who ran what); returns its summary."""
+    merged = counts[0] if len(counts) == 1 else \
+        [np.concatenate(blocks) for blocks in zip(*counts, strict=True)]
+    results = band_pass.results()
+    write_chunk(out_dir, index, results, band_part(grids, merged, band_pass.n_cases))
     status = results["status"]
     return summarise_chunk(start, status.counts(), status.equals("inflated"),
                            results["peak_force_N"], results["fx_max"], n_highest)
@@ -107,38 +126,149 @@ class Progress:
 
 
 def run_local(tasks: list[ChunkTask], progress: Progress) -> dict[int, ChunkSummary]:
-    """Run the chunks in this process: as many at a time as numba has threads, each on
-    one thread (a chunk's reading, tables and writing then overlap another's kernel, and
-    no kernel waits for an unevenly loaded thread), or one after another on all threads
-    where numba's threading layer cannot serve several callers at once (workqueue).
-    Returns the chunks' summaries by index.
+    """Run the chunks in this process: on as many threads as numba has, each starting a
+    chunk of its own while any is left (a chunk's reading, tables and writing then overlap
+    another's kernel) and then taking blocks of the chunks still running, so that no
+    thread waits for the last one (:class:`SharedChunks`); or one after another on all
+    threads where numba's threading layer cannot serve several callers at once
+    (workqueue). Returns the chunks' summaries by index.
 
-    The parts are the same either way (each chunk is computed on its own). On Ctrl-C the
-    chunks not started are dropped and the running ones finish before the interrupt goes
-    on, so that every chunk counted as kept is whole.
+    The parts are the same either way (each case is computed on its own; the band counts
+    are integers). On Ctrl-C the chunks not started are dropped and the running ones
+    finish before the interrupt goes on, so that every chunk counted as kept is whole.
     """
     import numba
 
     threads = numba.get_num_threads()
     summaries = {}
-    if threads < 2 or len(tasks) < 2 or _threading_layer() not in ("omp", "tbb"):
+    if threads < 2 or not tasks or _threading_layer() not in ("omp", "tbb"):
         for args in tasks:
             summaries[args[2]] = run_chunk(*args, on_cases=progress.cases)
             progress.chunk(args[4] - args[3])
         return summaries
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        futures = {pool.submit(run_chunk, *args, numba_threads=1): args for args in tasks}
-        try:
-            for future in as_completed(futures):
-                args = futures[future]
-                summaries[args[2]] = future.result()
-                progress.cases(args[4] - args[3])
-                progress.chunk(args[4] - args[3])
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise  # leaving the pool waits for the chunks already running
+    shared = SharedChunks(tasks)
+    workers = [threading.Thread(target=shared.work, name=f"chunks-{i}") for i in range(threads)]
+    for worker in workers:
+        worker.start()
+    try:
+        for _ in tasks:
+            task, result = shared.finished.get()
+            if isinstance(result, BaseException):
+                raise result
+            summaries[task[2]] = result
+            progress.cases(task[4] - task[3])
+            progress.chunk(task[4] - task[3])
+    finally:
+        shared.stop()  # on an error or Ctrl-C: no new chunk; the running ones finish
+        for worker in workers:
+            worker.join()
     return summaries
+
+
+class SharedChunks:
+    """The chunks of the local engine on several threads. A thread starts the next chunk
+    while any is left, else takes the next block (:data:`PROGRESS_BLOCK` cases) of a
+    chunk still running (waiting while one is being read), adding its band values to
+    counts of its own for that chunk; whoever runs a chunk's last block writes it
+    (:func:`finish_chunk`) and puts (task, summary), or (task, the exception), on
+    ``finished``."""
+
+    def __init__(self, tasks: list[ChunkTask]) -> None:
+        self.pending = deque(tasks)
+        self.running: list[_RunningChunk] = []
+        self.starting = 0  # chunks being read, whose blocks are not yet to be had
+        self.finished: queue.SimpleQueue = queue.SimpleQueue()
+        self.changed = threading.Condition()
+
+    def stop(self) -> None:
+        """Start no further chunk (the running ones are finished)."""
+        with self.changed:
+            self.pending.clear()
+            self.changed.notify_all()
+
+    def work(self) -> None:
+        """One thread's share, numba on one thread, until no chunk is left to start or help."""
+        import numba
+
+        numba.set_num_threads(1)
+        while True:
+            task, chunk, block = self._next()
+            if task is None and chunk is None:
+                return
+            try:
+                if task is not None:
+                    chunk = self._start(task)
+                    block = 0
+                self._run_block(chunk, block)
+            except BaseException as exc:  # to the caller's thread, which raises it
+                self.stop()
+                with self.changed:
+                    if chunk in self.running:
+                        self.running.remove(chunk)
+                self.finished.put((task or chunk.task, exc))
+                return
+
+    def _next(self) -> tuple[ChunkTask | None, _RunningChunk | None, int]:
+        with self.changed:
+            while True:
+                if self.pending:
+                    self.starting += 1
+                    return self.pending.popleft(), None, 0
+                chunk = next((c for c in self.running if c.claimed < c.n_blocks), None)
+                if chunk is not None:
+                    return None, chunk, chunk.claim()
+                if not self.starting:
+                    return None, None, 0
+                self.changed.wait()
+
+    def _start(self, task: ChunkTask) -> _RunningChunk:
+        cases_path, out_dir, _, start, stop, grids, _ = task
+        try:
+            chunk = _RunningChunk(task, *start_chunk(cases_path, out_dir, start, stop, grids))
+            with self.changed:
+                chunk.claim()  # block 0, this thread's
+                self.running.append(chunk)
+        finally:
+            with self.changed:
+                self.starting -= 1
+                self.changed.notify_all()
+        return chunk
+
+    def _run_block(self, chunk: _RunningChunk, block: int) -> None:
+        me = threading.get_ident()
+        counts = chunk.counts.get(me)
+        if counts is None:
+            counts = new_chunk_counts(chunk.grids)
+            with self.changed:
+                chunk.counts[me] = counts
+        lo = block * PROGRESS_BLOCK
+        chunk.band_pass.run(lo, min(lo + PROGRESS_BLOCK, chunk.band_pass.n_cases), counts)
+        with self.changed:
+            chunk.done += 1
+            last = chunk.done == chunk.n_blocks
+            if last:
+                self.running.remove(chunk)
+        if last:
+            _, out_dir, index, start, _, _, n_highest = chunk.task
+            summary = finish_chunk(out_dir, index, start, chunk.band_pass, chunk.grids,
+                                   list(chunk.counts.values()), n_highest)
+            self.finished.put((chunk.task, summary))
+
+
+class _RunningChunk:
+    """A chunk of :class:`SharedChunks` under way: its band pass, its blocks claimed and
+    done, and the band counts of each thread that ran some of them."""
+
+    def __init__(self, task: ChunkTask, band_pass: BandPass, grids: BandGrids) -> None:
+        self.task, self.band_pass, self.grids = task, band_pass, grids
+        self.n_blocks = max(1, -(-band_pass.n_cases // PROGRESS_BLOCK))
+        self.claimed = self.done = 0
+        self.counts: dict[int, list[np.ndarray]] = {}
+
+    def claim(self) -> int:
+        """The next block to run (the caller holds the lock)."""
+        self.claimed += 1
+        return self.claimed - 1
 
 
 def _threading_layer() -> str:

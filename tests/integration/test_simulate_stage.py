@@ -97,6 +97,40 @@ def test_results_do_not_depend_on_chunk_size_threads_or_engine(sampled, tmp_path
     assert sum(manifest["status_counts"].values()) == 700
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
+def test_threads_sharing_the_blocks_of_a_chunk_write_the_same_parts(sampled, tmp_path, monkeypatch):
+    # Blocks of 16 cases: the second thread takes blocks of the chunks still running, and
+    # of a lone chunk, adding to band counts of its own.
+    from pipeline.montecarlo import engines
+
+    monkeypatch.setattr(engines, "PROGRESS_BLOCK", 16)
+    helpers = []
+    finish = engines.finish_chunk
+
+    def counted(out_dir, index, start, band_pass, grids, counts, n_highest):
+        helpers.append(len(counts))
+        return finish(out_dir, index, start, band_pass, grids, counts, n_highest)
+
+    monkeypatch.setattr(engines, "finish_chunk", counted)
+    before = numba.get_num_threads()
+    runs = {}
+    try:
+        for chunk in (300, 700):
+            for threads in (1, 2):
+                numba.set_num_threads(threads)
+                out = _copy_cases(sampled, tmp_path / f"c{chunk}_t{threads}")
+                assert main(["simulate", "--out", str(out), "--params", _params(tmp_path),
+                             "--chunk-size", str(chunk)]) == 0
+                runs[chunk, threads] = out
+    finally:
+        numba.set_num_threads(before)
+    assert max(helpers) == 2, "a chunk's blocks ran on both threads"
+    for chunk in (300, 700):
+        assert _outputs(runs[chunk, 1]) == _outputs(runs[chunk, 2])
+    pd.testing.assert_frame_equal(_results(runs[300, 2]), _results(runs[700, 2]), check_exact=True)
+    _same_bands(_bands(runs[300, 2]), _bands(runs[700, 2]))
+
+
 def test_dimensional_results_follow_from_the_model_and_the_case(sampled, tmp_path):
     out = _copy_cases(sampled, tmp_path / "dim")
     assert main(["simulate", "--out", str(out), "--params", _params(tmp_path)]) == 0

@@ -14,7 +14,11 @@ import pytest
 from pipeline.model import api
 from pipeline.model.inputs import RESULT_COLUMNS
 from pipeline.model.labels import Labels
-from pipeline.montecarlo.histories import highest_loads, read_chunk_summary, summarise_chunk
+from pipeline.montecarlo.histories import (
+    highest_loads,
+    read_chunk_summary,
+    summarise_chunk,
+)
 from pipeline.montecarlo.store import results_table
 
 
