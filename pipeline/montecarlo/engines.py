@@ -166,12 +166,12 @@ def run_local(tasks: list[ChunkTask], progress: Progress) -> dict[int, ChunkSumm
 
 
 class SharedChunks:
-    """The chunks of the local engine on several threads. A thread starts the next chunk
-    while any is left, else takes the next block (:data:`PROGRESS_BLOCK` cases) of a
-    chunk still running (waiting while one is being read), adding its band values to
-    counts of its own for that chunk; whoever runs a chunk's last block writes it
-    (:func:`finish_chunk`) and puts (task, summary), or (task, the exception), on
-    ``finished``."""
+    """The chunks of the local engine on several threads. A thread runs the blocks
+    (:data:`PROGRESS_BLOCK` cases) of a chunk of its own, then starts the next chunk
+    while any is left, else takes the next block of a chunk still running (waiting while
+    one is being read), adding its band values to counts of its own for that chunk;
+    whoever runs a chunk's last block writes it (:func:`finish_chunk`) and puts (task,
+    summary), or (task, the exception), on ``finished``."""
 
     def __init__(self, tasks: list[ChunkTask]) -> None:
         self.pending = deque(tasks)
@@ -209,12 +209,17 @@ class SharedChunks:
                 return
 
     def _next(self) -> tuple[ChunkTask | None, _RunningChunk | None, int]:
+        # The thread's own chunk first, then a new one, then another thread's: one chunk
+        # per thread while chunks are left, its counts its own.
+        me = threading.get_ident()
         with self.changed:
             while True:
-                if self.pending:
+                open_chunks = [c for c in self.running if c.claimed < c.n_blocks]
+                chunk = next((c for c in open_chunks if c.owner == me), None)
+                if chunk is None and self.pending:
                     self.starting += 1
                     return self.pending.popleft(), None, 0
-                chunk = next((c for c in self.running if c.claimed < c.n_blocks), None)
+                chunk = chunk or next(iter(open_chunks), None)
                 if chunk is not None:
                     return None, chunk, chunk.claim()
                 if not self.starting:
@@ -256,11 +261,12 @@ class SharedChunks:
 
 
 class _RunningChunk:
-    """A chunk of :class:`SharedChunks` under way: its band pass, its blocks claimed and
-    done, and the band counts of each thread that ran some of them."""
+    """A chunk of :class:`SharedChunks` under way: its band pass, the thread that started
+    it, its blocks claimed and done, and the band counts of each thread that ran some."""
 
     def __init__(self, task: ChunkTask, band_pass: BandPass, grids: BandGrids) -> None:
         self.task, self.band_pass, self.grids = task, band_pass, grids
+        self.owner = threading.get_ident()  # the thread that started it
         self.n_blocks = max(1, -(-band_pass.n_cases // PROGRESS_BLOCK))
         self.claimed = self.done = 0
         self.counts: dict[int, list[np.ndarray]] = {}
