@@ -2,6 +2,7 @@
 
 Usage:  python benchmarks/bench_simulate_overhead.py --out DIR [--params params.yaml]
         [--threads N] [--engine local|dask] [--chunk-size N] [--repeats 1]
+        [--root TREE ...]
 
 DIR must hold a cases.parquet (stage ``sample``); DIR/results and DIR/bands are removed
 before each run. Each run is ``python -m pipeline simulate`` in a process of its own
@@ -19,7 +20,10 @@ records every call. Prints, per run:
 
 ``--threads`` sets NUMBA_NUM_THREADS of the run (1: the chunks run one after another in
 the main thread). Only the local engine's calls are seen (dask workers are other
-processes). Compare figures of one run only.
+processes). Compare figures of one run only: ``--root`` names source trees of the
+package (e.g. a checkout of an earlier commit, beside this one), run in turn in every
+repeat, so that a change is measured against its base on the same machine at the same
+time.
 """
 
 from __future__ import annotations
@@ -70,11 +74,12 @@ def busy_seconds(intervals: list[tuple[float, float]]) -> float:
 
 
 def run_once(out: Path, params: str, threads: int | None, engine: str,
-             chunk_size: int | None) -> dict[str, float]:
-    """One simulate run from scratch; its wall, band-pass and overhead times [s]."""
+             chunk_size: int | None, root: Path = ROOT) -> dict[str, float]:
+    """One simulate run from scratch of the package in the source tree ``root``; its
+    wall, band-pass and overhead times [s]."""
     for sub in ("results", "bands"):
         shutil.rmtree(out / sub, ignore_errors=True)
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONPATH=str(root))
     if threads:
         env["NUMBA_NUM_THREADS"] = str(threads)
     cmd = [sys.executable, "-c", CHILD, "simulate", "--out", str(out), "--params", params,
@@ -83,7 +88,7 @@ def run_once(out: Path, params: str, threads: int | None, engine: str,
         cmd += ["--chunk-size", str(chunk_size)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -107,18 +112,26 @@ def main() -> None:
     parser.add_argument("--engine", default="local", choices=("local", "dask"))
     parser.add_argument("--chunk-size", type=int, default=None)
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--root", type=Path, action="append", default=None,
+                        help="source tree of the package to run (repeatable) [this one]")
     args = parser.parse_args()
     if not (args.out / "cases.parquet").is_file():
         raise SystemExit(f"{args.out}/cases.parquet: not found (run the sample stage first)")
-    runs = [run_once(args.out.absolute(), args.params, args.threads, args.engine,
-                     args.chunk_size) for _ in range(args.repeats)]
-    best = min(runs, key=lambda r: r["overhead"])
-    print(f"threads {args.threads or 'default'}, engine {args.engine}, {best['calls']} band-pass calls")
-    for r in runs:
-        print(f"wall {r['wall']:6.2f} s  band pass summed {r['band_pass_sum']:6.2f} s, busy "
-              f"{r['band_pass_busy']:6.2f} s  overhead (wall - busy) {r['overhead']:6.2f} s | "
-              f"CPU {r['cpu']:6.2f} s, band pass's {r['band_pass_cpu']:6.2f} s, other "
-              f"{r['cpu'] - r['band_pass_cpu']:6.2f} s")
+    roots = [root.resolve() for root in (args.root or [ROOT])]
+    runs: dict[Path, list[dict[str, float]]] = {root: [] for root in roots}
+    for _ in range(args.repeats):
+        for root in roots:
+            runs[root].append(run_once(args.out.absolute(), args.params, args.threads,
+                                       args.engine, args.chunk_size, root))
+    for root in roots:
+        best = min(runs[root], key=lambda r: r["overhead"])
+        print(f"{root}: threads {args.threads or 'default'}, engine {args.engine}, "
+              f"{best['calls']} band-pass calls")
+        for r in runs[root]:
+            print(f"wall {r['wall']:6.2f} s  band pass summed {r['band_pass_sum']:6.2f} s, busy "
+                  f"{r['band_pass_busy']:6.2f} s  overhead (wall - busy) {r['overhead']:6.2f} s | "
+                  f"CPU {r['cpu']:6.2f} s, band pass's {r['band_pass_cpu']:6.2f} s, other "
+                  f"{r['cpu'] - r['band_pass_cpu']:6.2f} s")
 
 
 if __name__ == "__main__":
