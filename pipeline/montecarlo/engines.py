@@ -1,5 +1,6 @@
-"""Where the chunks run: in this process on numba's threads, or on dask.distributed; the
-one unit of work they run, :func:`run_chunk`; and the progress a person sees.
+"""Where the chunks run: in this process on numba's threads (:class:`SharedChunks`: a
+chunk per thread, and the blocks of the last chunks shared), or on dask.distributed (a
+chunk per task, :func:`run_chunk`); and the progress a person sees.
 
 Every case is integrated on its own (the kernel gives the same numbers for any thread
 count or grouping of cases), so the parts are the same whatever the engine.
@@ -27,8 +28,8 @@ from pipeline.montecarlo.store import read_case_columns, write_chunk
 #: A chunk's task: (cases path, output folder, index, start, stop, band grid settings,
 #: the highest-load candidates it reports).
 ChunkTask = tuple[str, str, int, int, int, dict[str, Any], int]
-#: Cases of a chunk computed between two progress reports (any size gives the same
-#: numbers: the band counts are integers).
+#: Cases of a chunk computed at a time: between two progress reports, and the blocks
+#: that threads share (any size gives the same numbers: the band counts are integers).
 PROGRESS_BLOCK = 8192
 
 

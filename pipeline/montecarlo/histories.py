@@ -82,11 +82,11 @@ def read_chunk_summary(part: Path, start: int, n_highest: int) -> ChunkSummary:
     table = pq.read_table(part, columns=["status", "peak_force_N", "fx_max"])
     status = table.column("status")
     found = pc.value_counts(status)
-    counts = dict(sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist())))
+    counts = {str(name): int(count) for name, count in
+              sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist()))}
     inflated = pc.equal(status, "inflated").to_numpy(zero_copy_only=False)
-    return summarise_chunk(start, {str(k): int(v) for k, v in counts.items()}, inflated,
-                           table.column("peak_force_N").to_numpy(), table.column("fx_max").to_numpy(),
-                           n_highest)
+    return summarise_chunk(start, counts, inflated, table.column("peak_force_N").to_numpy(),
+                           table.column("fx_max").to_numpy(), n_highest)
 
 
 def highest_loads(ids: np.ndarray, loads: np.ndarray, n: int) -> np.ndarray:
@@ -112,11 +112,10 @@ def select_histories(out: Path, summaries: list[ChunkSummary], n_highest: int, n
     among the inflated cases, and does not depend on chunking. ``mode`` and
     ``post_inflation`` are the model's, as in the results.
     """
-    ids = np.concatenate([s.inflated_ids() for s in summaries]) if summaries \
-        else np.empty(0, dtype=np.int64)
-    candidates = np.concatenate([s.highest_ids for s in summaries]) if summaries else ids
-    loads = np.concatenate([s.highest_loads for s in summaries]) if summaries \
-        else np.empty(0)
+    none = [np.empty(0, dtype=np.int64)]
+    ids = np.concatenate(none + [s.inflated_ids() for s in summaries])
+    candidates = np.concatenate(none + [s.highest_ids for s in summaries])
+    loads = np.concatenate([np.empty(0)] + [s.highest_loads for s in summaries])
     highest = candidates[highest_loads(candidates, loads, n_highest)]
     rng = np.random.default_rng([seed, 0x5EED])
     pool = ids[~np.isin(ids, highest)]  # setdiff1d of ascending, unique ids, without a sort
