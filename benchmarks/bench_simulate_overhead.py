@@ -11,7 +11,8 @@ records every call. Prints, per run:
 
 - wall: the process's wall time [s]; the band pass's time summed over calls, and the
   time during which at least one call ran (busy); overhead = wall - busy (with one
-  thread: wall minus the summed time);
+  thread: wall minus the summed time). Loading the band pass's compiled code is not
+  band-pass time (it is start-up, done before the call is timed);
 - CPU: the process's CPU time [s], the calling threads' CPU time inside the band pass,
   and the rest (what the stage costs besides its kernel), which other load on a shared
   machine disturbs less than wall time. The band pass's CPU time is its caller's: exact
@@ -49,6 +50,9 @@ from pipeline.cli import main
 calls, lock, compiled = [], threading.Lock(), kernel.integrate_batch_bands
 
 def timed(*args):
+    # Loading the compiled code (from numba's cache) is start-up, not the band pass: it
+    # is done before the clock starts, for the argument types the call itself would use.
+    compiled.compile(tuple(compiled.typeof_pyval(a) for a in args))
     start, cpu = time.perf_counter(), time.thread_time()
     try:
         return compiled(*args)
