@@ -40,6 +40,16 @@ from pipeline.model.inputs import (
     STATUS_MEANINGS,
     complete_inputs,
 )
+from pipeline.model.results import (
+    CONTINUED_COLUMN,
+    CONTINUED_STATUS_NAMES,
+    STATUS_NAMES,
+    Labels,
+    as_text,
+    continued_status_names,
+    result_columns,
+    result_label_columns,
+)
 
 __all__ = [
     "CONTINUED_STATUS_MEANINGS",
@@ -50,6 +60,8 @@ __all__ = [
     "STATUS_MEANINGS",
     "STATUS_NAMES",
     "InflationResult",
+    "Labels",
+    "as_text",
     "batch_parameters",
     "block_count",
     "inflate",
@@ -57,39 +69,14 @@ __all__ = [
     "inflate_batch_bands",
     "inflate_batch_history",
     "new_band_counts",
+    "new_results",
     "numerics",
     "parameter_matrix",
     "result_columns",
+    "result_label_columns",
     "run_kernel",
     "run_kernel_bands",
 ]
-
-#: Status of a case, by the kernel's code (meanings in :data:`STATUS_MEANINGS`).
-STATUS_NAMES: dict[int, str] = {
-    _k.ST_INFLATED: "inflated",
-    _k.ST_COLLAPSED: "collapsed",
-    _k.ST_STALLED: "stalled",
-    _k.ST_NOT_INFLATED_BY_T_MAX: "not_inflated_by_t_max",
-    _k.ST_INVALID_INPUT: "invalid_input",
-    _k.ST_GEOMETRY_IMPOSSIBLE: "geometry_impossible",
-    _k.ST_STEP_SIZE_UNDERFLOW: "step_size_underflow",
-    _k.ST_STEP_LIMIT: "step_limit",
-    _k.ST_NON_FINITE: "non_finite_state",
-    _k.ST_SLACK_LINES: "slack_lines",
-}
-
-#: End of the continued mode's held phase, by the kernel's code (meanings in
-#: :data:`CONTINUED_STATUS_MEANINGS`); NaN (no held phase) is "not_continued".
-CONTINUED_STATUS_NAMES: dict[int, str] = {
-    _k.ST_END_REACHED: "end_reached",
-    _k.ST_STALLED: "stalled",
-    _k.ST_SLACK_LINES: "slack_lines",
-    _k.ST_NOT_INFLATED_BY_T_MAX: "t_max",
-    _k.ST_STEP_LIMIT: "step_limit",
-    _k.ST_STEP_SIZE_UNDERFLOW: "step_size_underflow",
-    _k.ST_NON_FINITE: "non_finite_state",
-}
-NOT_CONTINUED = "not_continued"
 
 #: The kernel's code of each mode of :data:`MODES`.
 MODE_CODES: dict[str, int] = {"paper": _k.MODE_PAPER, "continued": _k.MODE_CONTINUED}
@@ -114,6 +101,8 @@ PARAMETER_SLOTS: dict[str, int] = {
     "t_max": _k.P_T_MAX,
     "max_steps": _k.P_MAX_STEPS,
 }
+#: Rows of the parameter matrix filled at a time (:func:`parameter_matrix`).
+PARAMETER_BLOCK = 2048
 #: Numerics that a column of a batch may set row by row.
 ROW_NUMERICS = (*NUMERICS_INPUTS, "max_steps")
 
@@ -185,34 +174,26 @@ def parameter_matrix(values: Mapping[str, float | str | np.ndarray], n_cases: in
     """The kernel's parameter matrix (n_cases, N_PARAMS) from every input and numerics
     setting (numbers, or arrays of n_cases values). The mode (by name) and
     post_inflation take their defaults where absent."""
+    slots = [(slot, values[name]) for name, slot in PARAMETER_SLOTS.items()] + [
+        (_k.P_R_COLLAPSE, values["collapse_fraction"] * values["r0"]),
+        (_k.P_U_STALL, values["stall_velocity_ratio"]),
+        (_k.P_MODE, mode_code(values.get("mode", inputs.DEFAULT_MODE))),
+        (_k.P_POST_INFLATION, values.get("post_inflation", inputs.DEFAULT_POST_INFLATION))]
     p = np.empty((n_cases, _k.N_PARAMS))
-    for name, slot in PARAMETER_SLOTS.items():
-        p[:, slot] = values[name]
-    p[:, _k.P_R_COLLAPSE] = values["collapse_fraction"] * values["r0"]
-    p[:, _k.P_U_STALL] = values["stall_velocity_ratio"]
-    p[:, _k.P_MODE] = mode_code(values.get("mode", inputs.DEFAULT_MODE))
-    p[:, _k.P_POST_INFLATION] = values.get("post_inflation", inputs.DEFAULT_POST_INFLATION)
+    # Filled a block of rows at a time, which the cache holds: a column at a time would
+    # stride through the whole matrix once per parameter.
+    for lo in range(0, n_cases, PARAMETER_BLOCK):
+        hi = min(lo + PARAMETER_BLOCK, n_cases)
+        for slot, value in slots:
+            p[lo:hi, slot] = value[lo:hi] if np.ndim(value) else value
     return p
-
-
-def continued_status_names(codes: np.ndarray) -> np.ndarray:
-    """Names of the held phase's ends (:data:`CONTINUED_STATUS_NAMES`) from the kernel's
-    codes; NaN gives "not_continued"."""
-    codes = np.asarray(codes, dtype=float)
-    names = np.full(codes.shape, NOT_CONTINUED, dtype=object)
-    for code, name in CONTINUED_STATUS_NAMES.items():
-        names[codes == code] = name
-    return names
-
-
-CONTINUED_COLUMN = list(RESULT_COLUMNS).index("continued_status")
 
 
 def _result(status_code: int, out: np.ndarray, history: pd.DataFrame | None) -> InflationResult:
     values: dict[str, float | int | str] = dict(zip(RESULT_COLUMNS, out.tolist()))
     for name in COUNT_COLUMNS:
         values[name] = int(values[name])
-    values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN])[()])
+    values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN:CONTINUED_COLUMN + 1])[0])
     return InflationResult(status=STATUS_NAMES[int(status_code)], history=history, **values)
 
 
@@ -336,18 +317,6 @@ def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
     return parameter_matrix(values, len(columns["k_t"]))
 
 
-def result_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
-    """The kernel's results (n, N_OUT) and status codes (n,) as named columns: ``status``
-    and the columns of :data:`RESULT_COLUMNS` (counts as int64, the statuses as text)."""
-    by_column = np.ascontiguousarray(np.asarray(out, dtype=float).T)
-    names = np.array([STATUS_NAMES[c] for c in sorted(STATUS_NAMES)], dtype=object)
-    columns = {"status": names[status], **dict(zip(RESULT_COLUMNS, by_column, strict=True))}
-    for name in COUNT_COLUMNS:
-        columns[name] = columns[name].astype(np.int64)
-    columns["continued_status"] = continued_status_names(by_column[CONTINUED_COLUMN])
-    return columns
-
-
 def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     """Integrate every row of ``cases``, in parallel over rows (numba ``prange``).
 
@@ -375,11 +344,16 @@ def run_kernel(params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Run the batch kernel on a parameter matrix; returns (results, status codes)."""
     params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
-    out = np.empty((n, _k.N_OUT))
-    status = np.empty(n, dtype=np.int64)
+    out, status = new_results(n)
     if n:
         _k.integrate_batch(params, out, status, block_count(n))
     return out, status
+
+
+def new_results(n_cases: int) -> tuple[np.ndarray, np.ndarray]:
+    """Arrays for the kernel's results of ``n_cases`` cases: (n, N_OUT) float64 and the
+    status codes (n,) int64, uninitialised."""
+    return np.empty((n_cases, _k.N_OUT)), np.empty(n_cases, dtype=np.int64)
 
 
 def new_band_counts(n_grid: int, n_edges: int) -> np.ndarray:
@@ -427,14 +401,20 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
 def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.ndarray,
                      time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
                      force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
-                     counts: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+                     counts: Sequence[np.ndarray], out: np.ndarray | None = None,
+                     status: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The band kernel of :func:`inflate_batch_bands` (whose arguments these are) on a
     parameter matrix (:func:`batch_parameters`); returns (results, status codes) as
-    :func:`run_kernel`."""
+    :func:`run_kernel`, written into ``out`` (float64, C-contiguous (n, N_OUT)) and
+    ``status`` (int64 (n,)) when given (rows of a larger table, without a copy)."""
     params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
-    out = np.empty((n, _k.N_OUT))
-    status = np.empty(n, dtype=np.int64)
+    if out is None or status is None:
+        out, status = new_results(n)
+    if out.shape != (n, _k.N_OUT) or out.dtype != np.float64 or not out.flags.c_contiguous \
+            or status.shape != (n,) or status.dtype != np.int64 or not status.flags.c_contiguous:
+        raise ValueError(f"out, status: expected C-contiguous float64 {(n, _k.N_OUT)} and int64 "
+                         f"({n},), got {out.dtype} {out.shape} and {status.dtype} {status.shape}")
     axes = [np.ascontiguousarray(a, dtype=float) for a in (grid_t_star, grid_time, grid_t_normalized)]
     edges = [np.ascontiguousarray(e, dtype=float) for e in (fx_edges, force_edges)]
     expected = [(axes[0].size, edges[0].size), (axes[1].size, edges[1].size),

@@ -5,6 +5,7 @@ inflation)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,18 +32,91 @@ HISTORY_UNITS = {"case_id": "1", "selection": "", "t": "1", "time_s": "s", "t_no
                  "velocity_m_s": "m/s"}
 
 
-def select_histories(out: Path, n_highest: int, n_random: int, seed: int,
-                     n_points: int, mode: str = DEFAULT_MODE,
+@dataclass(frozen=True)
+class ChunkSummary:
+    """What the end of a simulation needs of a chunk's results, so that it does not read
+    them again: the chunk's status counts, which of its cases inflated, and its
+    candidates for the highest loads.
+
+    Attributes
+    ----------
+    start : case_id of the chunk's first case.
+    n_cases : cases of the chunk.
+    status_counts : cases by status, names in sorted order.
+    inflated : whether each case inflated, packed 8 to a byte (``np.packbits``).
+    highest_ids, highest_loads : the chunk's ``n_highest`` inflated cases of highest load
+        (:func:`highest_loads`), highest first, and their loads (peak_force_N [N], or
+        f_x0 [-] where the chunk has no force in newtons).
+    """
+
+    start: int
+    n_cases: int
+    status_counts: dict[str, int]
+    inflated: np.ndarray
+    highest_ids: np.ndarray
+    highest_loads: np.ndarray
+
+    def inflated_ids(self) -> np.ndarray:
+        """case_id of every inflated case, ascending."""
+        bits = np.unpackbits(self.inflated, count=self.n_cases).astype(bool)
+        return self.start + np.flatnonzero(bits)
+
+
+def summarise_chunk(start: int, status_counts: dict[str, int], inflated: np.ndarray,
+                    peak_force_N: np.ndarray, fx_max: np.ndarray, n_highest: int) -> ChunkSummary:
+    """The :class:`ChunkSummary` of the chunk of cases start, start + 1, ...: their status
+    counts, whether each inflated (bool), their peak_force_N [N] and fx_max [-]. The
+    inflated cases rank by peak_force_N, or by fx_max where none of them has a force in
+    newtons (a dimensionless experiment)."""
+    inflated = np.asarray(inflated, dtype=bool)
+    ids = start + np.flatnonzero(inflated)
+    force = np.asarray(peak_force_N, dtype=float)[inflated]
+    loads = force if np.isfinite(force).any() else np.asarray(fx_max, dtype=float)[inflated]
+    chosen = highest_loads(ids, loads, n_highest)
+    return ChunkSummary(int(start), int(inflated.size), dict(status_counts), np.packbits(inflated),
+                        ids[chosen], loads[chosen])
+
+
+def read_chunk_summary(part: Path, start: int, n_highest: int) -> ChunkSummary:
+    """The :class:`ChunkSummary` of a results part written before (a resumed run)."""
+    table = pq.read_table(part, columns=["status", "peak_force_N", "fx_max"])
+    status = table.column("status")
+    found = pc.value_counts(status)
+    counts = {str(name): int(count) for name, count in
+              sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist()))}
+    inflated = pc.equal(status, "inflated").to_numpy(zero_copy_only=False)
+    return summarise_chunk(start, counts, inflated, table.column("peak_force_N").to_numpy(),
+                           table.column("fx_max").to_numpy(), n_highest)
+
+
+def highest_loads(ids: np.ndarray, loads: np.ndarray, n: int) -> np.ndarray:
+    """Positions of the ``n`` highest loads (NaN left out), highest first, ties by the
+    lower case_id in ``ids``. Applied to the candidates of every chunk, it gives the
+    overall highest: each of those is among its own chunk's highest."""
+    ranked = np.flatnonzero(~np.isnan(loads))
+    if ranked.size > n > 0:
+        threshold = np.partition(loads[ranked], ranked.size - n)[ranked.size - n]
+        ranked = ranked[loads[ranked] >= threshold]
+    order = np.lexsort((ids[ranked], -loads[ranked]))
+    return ranked[order][:max(n, 0)]
+
+
+def select_histories(out: Path, summaries: list[ChunkSummary], n_highest: int, n_random: int,
+                     seed: int, n_points: int, mode: str = DEFAULT_MODE,
                      post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
     """Histories of the ``n_highest`` highest-load and of ``n_random`` randomly chosen
-    inflated cases of the finished results in ``out``, written to out/histories.parquet.
+    inflated cases of the finished results in ``out`` (the :class:`ChunkSummary` of every
+    chunk, in case order), written to out/histories.parquet.
 
     The random sample is drawn from ``seed`` (the experiment's, in a stream of its own),
-    among the inflated cases, and does not depend on chunking. Memory: only the case ids
-    and loads of the inflated cases are kept while the parts are scanned. ``mode`` and
+    among the inflated cases, and does not depend on chunking. ``mode`` and
     ``post_inflation`` are the model's, as in the results.
     """
-    ids, highest = _inflated_and_highest(out / "results", n_highest)
+    none = [np.empty(0, dtype=np.int64)]
+    ids = np.concatenate(none + [s.inflated_ids() for s in summaries])
+    candidates = np.concatenate(none + [s.highest_ids for s in summaries])
+    loads = np.concatenate([np.empty(0)] + [s.highest_loads for s in summaries])
+    highest = candidates[highest_loads(candidates, loads, n_highest)]
     rng = np.random.default_rng([seed, 0x5EED])
     pool = ids[~np.isin(ids, highest)]  # setdiff1d of ascending, unique ids, without a sort
     random_ids = np.sort(rng.choice(pool, size=min(n_random, len(pool)), replace=False)) \
@@ -53,30 +127,6 @@ def select_histories(out: Path, n_highest: int, n_random: int, seed: int,
                           post_inflation)
     io.write_parquet(out / "histories.parquet", frame, units=HISTORY_UNITS)
     return frame
-
-
-def _inflated_and_highest(results_dir: Path, n_highest: int) -> tuple[np.ndarray, np.ndarray]:
-    """The case ids of the inflated cases, in case order, and of the ``n_highest`` with
-    the highest load, highest first (ties: the earlier case). A part whose inflated
-    cases have no force in newtons (a dimensionless experiment) ranks by f_x0 instead."""
-    ids, loads = [], []
-    for part in sorted(results_dir.glob("part-*.parquet")):
-        table = pq.read_table(part, columns=["case_id", "status", "peak_force_N", "fx_max"])
-        ok = table.filter(pc.equal(table.column("status"), "inflated"))
-        force = ok.column("peak_force_N").to_numpy()
-        load = force if np.isfinite(force).any() else ok.column("fx_max").to_numpy()
-        ids.append(ok.column("case_id").to_numpy())
-        loads.append(load)
-    if not ids:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    ids_all = np.concatenate(ids).astype(np.int64)
-    load_all = np.concatenate(loads).astype(float)
-    ranked = np.flatnonzero(~np.isnan(load_all))
-    if ranked.size > n_highest > 0:
-        threshold = np.partition(load_all[ranked], ranked.size - n_highest)[ranked.size - n_highest]
-        ranked = ranked[load_all[ranked] >= threshold]
-    order = np.lexsort((ranked, -load_all[ranked]))  # highest first, ties in case order
-    return ids_all, ids_all[ranked[order][:max(n_highest, 0)]]
 
 
 def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],

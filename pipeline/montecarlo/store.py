@@ -31,13 +31,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from pipeline import io
 from pipeline.contracts.plan import check_results_match_cases
 from pipeline.errors import InputError
 from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
+from pipeline.model.labels import Labels
 from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, MODEL_FORM_RESULTS
 
@@ -68,7 +68,8 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     need, from only the row groups that hold them (a range of rows is sliced from them,
     not copied). Missing dimensional columns are NaN."""
     rows = np.asarray(rows, dtype=np.int64)
-    pf = pq.ParquetFile(cases_path)
+    # Mapped, not read: the row groups are decoded from the page cache without a copy.
+    pf = pq.ParquetFile(cases_path, memory_map=True)
     present = set(pf.schema_arrow.names)
     wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS]
               if c in present]
@@ -110,9 +111,9 @@ def _row_group(cases_path: str | os.PathLike, pf: pq.ParquetFile, group: int,
     key = (os.path.abspath(cases_path), stat.st_size, stat.st_mtime_ns, group, tuple(columns))
     table = _LAST_ROW_GROUP.get(key)
     if table is None:
+        _LAST_ROW_GROUP.clear()  # first: its memory is then reused for the next group
         # One thread: the other cores run the kernel on other chunks meanwhile.
         table = pf.read_row_group(group, columns=columns, use_threads=False)
-        _LAST_ROW_GROUP.clear()
         _LAST_ROW_GROUP[key] = table
     return table
 
@@ -152,12 +153,21 @@ def write_chunk(out_dir: str | os.PathLike, index: int, results: Mapping[str, np
                      units=RESULT_UNITS)
 
 
-def results_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
+def results_table(columns: Mapping[str, np.ndarray | Labels]) -> pa.Table:
     """The Arrow table of results columns, as pandas would convert them: text (object
-    arrays) as large strings, NaN as null."""
-    arrays = [pa.array(values, type=pa.large_string()) if values.dtype == object
-              else pa.array(values, from_pandas=True) for values in columns.values()]
-    return pa.Table.from_arrays(arrays, names=list(columns))
+    arrays, or :class:`pipeline.model.labels.Labels`) as large strings, NaN as null."""
+    return pa.Table.from_arrays([_arrow_column(values) for values in columns.values()],
+                                names=list(columns))
+
+
+def _arrow_column(values: np.ndarray | Labels) -> pa.Array:
+    if isinstance(values, Labels):  # the names taken by code: no Python string per row
+        return pa.array(values.names, type=pa.large_string()).take(values.codes)
+    if values.dtype == object:
+        return pa.array(values, type=pa.large_string())
+    if values.dtype.kind == "f" and not np.isnan(values).any():
+        return pa.array(values)  # no NaN to make null: the array wrapped, not scanned again
+    return pa.array(values, from_pandas=True)
 
 
 #: Time stamp of every member of a bands part: the zip format stores one, np.savez the
@@ -216,16 +226,6 @@ def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
 # ---------------------------------------------------------------------------------------
 # Reading results
 # ---------------------------------------------------------------------------------------
-def status_counts(results_dir: Path) -> dict[str, int]:
-    """Cases by status over every results part."""
-    counts: dict[str, int] = {}
-    for part in sorted(results_dir.glob("part-*.parquet")):
-        found = pc.value_counts(pq.read_table(part, columns=["status"]).column("status"))
-        for name, c in sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist())):
-            counts[str(name)] = counts.get(str(name), 0) + int(c)
-    return counts
-
-
 def iter_results(results_dir: str | os.PathLike, columns: list[str] | None = None) -> Iterator[pd.DataFrame]:
     """The results parts in case order, one DataFrame per part."""
     for part in sorted(Path(results_dir).glob("part-*.parquet")):
