@@ -12,9 +12,12 @@ References
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # only in the hints: the sample stage, which imports this, needs no pandas
+    import pandas as pd
 
 #: Columns of a case that the conversion reads: R_p [m], V_0 [m/s], q_0 [Pa], S_p [m^2].
 DIMENSIONAL_INPUTS = ["rp_m", "velocity_m_s", "dynamic_pressure_Pa", "sp_m2"]
