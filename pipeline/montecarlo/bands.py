@@ -203,7 +203,7 @@ def band_part(grids: BandGrids, counts: list[np.ndarray], n_cases: int) -> dict[
     :data:`BAND_PAIRS`, its bin ``edges``, its histograms summed over the blocks
     (``slots``, per grid point [underflow, bins, overflow, NaN], the layout of
     :meth:`pipeline.stats.QuantileBands.from_counts`) and ``n_cases``. The slots take the
-    smallest unsigned type that holds them (uint16 for a chunk of 10,000 cases, a
+    smallest unsigned type that holds them (uint16 for a chunk of under 65,536 cases, a
     quarter of int64's bytes to write and to read back)."""
     part = {}
     for (axis, qty), blocks in zip(BAND_PAIRS, counts, strict=True):
