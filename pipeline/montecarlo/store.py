@@ -68,8 +68,12 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     need, from only the row groups that hold them (a range of rows is sliced from them,
     not copied). Missing dimensional columns are NaN."""
     rows = np.asarray(rows, dtype=np.int64)
-    # Mapped, not read: the row groups are decoded from the page cache without a copy.
-    pf = pq.ParquetFile(cases_path, memory_map=True)
+    # A range of rows (a chunk) is mapped, not read: its row groups are decoded from the
+    # page cache without a copy. Scattered rows (the kept histories) are read: a mapping
+    # keeps every group it touched resident until it is closed, the whole file for
+    # cases spread over it.
+    in_range = rows.size > 0 and rows[-1] - rows[0] + 1 == rows.size and bool(np.all(np.diff(rows) == 1))
+    pf = pq.ParquetFile(cases_path, memory_map=in_range)
     present = set(pf.schema_arrow.names)
     wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS]
               if c in present]
