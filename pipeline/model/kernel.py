@@ -1361,37 +1361,27 @@ def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists):
 @njit(**STEP_JIT_OPTIONS)
 def lane_keep_steps(lanes, case_of, works, steps):
     """Keep the ordinary step that lane_advance just took in every lane of a batch that
-    records bands, as :func:`_keep_step` does for one lane: its times and force samples,
-    and its starting state and dense output where the samples are not all finite, from
-    the lanes' rows (steps[l]: lane l's buffer, its count in
-    works[l, BAND_CURSOR, C_KEPT]). One call per round of steps: a call per lane and
-    step, with its arguments, would cost as much as the force samples."""
-    capacity = steps.shape[1]
+    records bands (:func:`_keep_step`, into steps[l], lane l's buffer), from the lane's
+    previous-step rows (the scratch rows of the previous step, work[20] and work[11:15],
+    serve as their copy until the lane hands its run back). One call per round of steps:
+    a call per lane and step, with its arguments, would cost as much as the force
+    samples."""
     for l in range(LANES):
         if case_of[l] < 0 or lanes[LN_OK * LANES + l] != LANE_ORDINARY:
             continue
-        n = int(works[l, BAND_CURSOR, C_KEPT])
-        if n < 0:
-            continue
-        if n == capacity:
-            works[l, BAND_CURSOR, C_KEPT] = STEPS_OVERFLOW
-            continue
-        steps[l, n, STEP_TIMES, 0] = lanes[LN_T_PREV * LANES + l]
-        steps[l, n, STEP_TIMES, 1] = lanes[LN_H_PREV * LANES + l]
-        steps[l, n, STEP_TIMES, 2] = lanes[LN_T * LANES + l]
-        steps[l, n, STEP_TIMES, 3] = (PHASE_HELD if lanes[LN_HELD * LANES + l] == 1.0
-                                      else PHASE_OPENING)
-        finite = True
-        for i, row in enumerate((LN_FX_START, LN_FX_Q1, LN_FX_MID, LN_FX_Q3, LN_FX_NEW)):
-            value = lanes[row * LANES + l]
-            steps[l, n, STEP_FORCES, i] = value
-            finite &= math.isfinite(value)
-        if not finite:
+        work = works[l]
+        forces = work[W_FORCES]
+        y = work[20]
+        q = work[11:15]
+        _lane_force_samples(lanes, l, forces)
+        if not _samples_finite(forces):
             for i in range(N_STATE):
-                steps[l, n, STEP_Y, i] = lanes[(LN_Y_PREV + i) * LANES + l]
+                y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
                 for j in range(4):
-                    steps[l, n, STEP_Q + j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
-        works[l, BAND_CURSOR, C_KEPT] = n + 1
+                    q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+        _keep_step(work[BAND_CURSOR], steps[l], lanes[LN_T_PREV * LANES + l],
+                   lanes[LN_H_PREV * LANES + l], lanes[LN_T * LANES + l],
+                   lanes[LN_HELD * LANES + l] == 1.0, y, q, forces)
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1921,11 +1911,10 @@ def integrate_cases(params, lo, hi, grids, hists, out, status, grid_t_star, grid
     # A step on history grids is recorded lane by lane; the steps kept for the bands, for
     # every lane at once.
     records = grids.shape[1] > 0
-    keeps = count_bands
     next_case = lo
     while True:
         n_active = 0
-        if keeps:
+        if count_bands:
             lane_keep_steps(lanes, case_of, works, steps)
         for l in range(LANES):
             c = case_of[l]
