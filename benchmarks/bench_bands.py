@@ -8,7 +8,7 @@ the default experiment are sampled into a temporary folder), times on one numba 
 best of --repeat alternating runs: the kernel alone (``run_kernel``, the results only)
 and the band pass of a chunk (``run_kernel_bands``: the same results, and every case's
 force on the band grids of the params file's ``simulate`` section counted into the band
-histograms), both in that section's mode. Prints the time per case of each and the
+histograms, through ``BandPass`` as a chunk runs it), both in that section's mode. Prints the time per case of each and the
 band pass's extra time per case and over the kernel's. Timings from different machines
 or runs are not comparable: compare within one run.
 """
@@ -39,13 +39,7 @@ def main() -> None:
     import numpy as np
 
     from pipeline.model import api
-    from pipeline.montecarlo.bands import (
-        band_grids_from_pilot,
-        force_scale,
-        new_chunk_counts,
-        time_to_t_star,
-    )
-    from pipeline.montecarlo.evaluate import model_columns
+    from pipeline.montecarlo.bands import BandPass, band_grids_from_pilot, new_chunk_counts
     from pipeline.montecarlo.simulate import SimulationSettings
     from pipeline.montecarlo.store import case_count, read_case_columns
     from pipeline.params import load_params, settings_from_params
@@ -64,31 +58,26 @@ def main() -> None:
                                       settings.band_points_normalized, settings.band_bins,
                                       settings.mode, settings.post_inflation)
     numba.set_num_threads(1)
-    params = np.ascontiguousarray(api.batch_parameters(
-        model_columns(cases), mode=grids.mode, post_inflation=grids.post_inflation))
-    axes = [grids.axis(a) for a in ("t_star", "time_s", "t_normalized")]
-    edges = grids.edges("f_x"), grids.edges("force_N")
-    to_t_star, scale = time_to_t_star(cases), force_scale(cases)
+    band_pass = BandPass(cases, grids)  # the band pass of a chunk, as simulate runs it
 
-    def band_pass(rows: slice) -> None:
-        api.run_kernel_bands(params[rows], axes[0], axes[1], to_t_star[rows], axes[2],
-                             scale[rows], *edges, new_chunk_counts(grids))
+    def run_band_pass(hi: int) -> None:
+        band_pass.run(0, hi, new_chunk_counts(grids))
 
-    api.run_kernel(params[:64])  # load the compiled functions
-    band_pass(slice(0, 64))
+    api.run_kernel(band_pass.params[:64])  # load the compiled functions
+    run_band_pass(64)
     best = {"kernel": math.inf, "band pass": math.inf}
     for _ in range(args.repeat):
         for what in best:
             start = time.perf_counter()
             if what == "kernel":
-                api.run_kernel(params)
+                api.run_kernel(band_pass.params)
             else:
-                band_pass(slice(None))
+                run_band_pass(n)
             best[what] = min(best[what], time.perf_counter() - start)
     kernel_us, bands_us = (1e6 * best[w] / n for w in ("kernel", "band pass"))
-    points = sum(a.size for a in axes)
-    print(f"{n:,} cases, mode {grids.mode}, band grids of {points} points "
-          f"({', '.join(str(a.size) for a in axes)}), {grids.band_bins} bins, one thread")
+    sizes = [a.size for a in band_pass.axes]
+    print(f"{n:,} cases, mode {grids.mode}, band grids of {sum(sizes)} points "
+          f"({', '.join(map(str, sizes))}), {grids.band_bins} bins, one thread")
     print(f"kernel     {kernel_us:6.2f} us/case (run_kernel: the results)")
     print(f"band pass  {bands_us:6.2f} us/case (run_kernel_bands: the results and the band "
           f"histograms)")

@@ -1,7 +1,7 @@
 """Sample + simulate of the default experiment against the bare kernel on the same cases.
 
 Usage:  python benchmarks/bench_montecarlo.py [--n 1000000] [--out /tmp/bench_mc]
-        [--engine local|dask] [--chunk-size 10000] [--kernel-repeats 1]
+        [--engine local|dask] [--chunk-size N] [--kernel-repeats 1]
 
 After an untimed warm-up run of 2048 cases (numba's cache loaded, not compiled, in the
 timed stages), runs each stage as its own process under /usr/bin/time -v (when present)

@@ -243,7 +243,7 @@ def truncated_normal_ppf(u: np.ndarray, a: float, b: float) -> np.ndarray:
     """Inverse CDF of the standard normal truncated to [a, b], at probabilities ``u`` in
     (0, 1) [-].
 
-    Below the median of the truncated law x = Phi^-1(Phi(a) + u m), above it
+    Where x <= 0 (Phi(a) + u m <= 1/2) x = Phi^-1(Phi(a) + u m), above
     x = -Phi^-1(Phi(-b) + (1 - u) m), m the mass in [a, b]: each branch sums
     probabilities below 1/2, whose tails keep their digits (1 - u is exact for u >= 1/2),
     so that one Phi^-1 a value suffices, where scipy's ``truncnorm`` works in log space;

@@ -124,18 +124,6 @@ def uniforms(method: str, n: int, d: int, seed: int) -> np.ndarray:
     return np.concatenate(list(uniform_blocks(method, n, d, seed)), axis=0)
 
 
-def sobol_rows(d: int, seed: int, start: int, rows: int) -> np.ndarray:
-    """Rows ``start .. start + rows - 1`` of the scrambled Sobol' design of :func:`uniform_blocks`.
-
-    For workers that generate their own slice (``fast_forward`` costs O(start)).
-    """
-    engine = _qmc().Sobol(d, scramble=True, rng=seed)
-    engine.fast_forward(start)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*balance properties of Sobol.*")
-        return engine.random(rows)
-
-
 def copula(u: np.ndarray, correlation: np.ndarray) -> np.ndarray:
     """Impose a Gaussian-copula correlation on independent uniforms.
 

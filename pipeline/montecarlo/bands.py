@@ -18,7 +18,6 @@ merged bands are the same for any chunking, thread count or engine.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -131,27 +130,10 @@ def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
     """The results of ``cases`` (:func:`pipeline.montecarlo.evaluate.simulate_cases`'s),
     and their force histories on the band grids added to ``counts``
     (:func:`new_chunk_counts`), from one integration per case in the grids' mode
-    (:func:`simulate_columns_with_bands`)."""
-    return pd.DataFrame(model_api.as_text(simulate_columns_with_bands(cases, grids, counts)))
-
-
-def simulate_columns_with_bands(cases: Columns, grids: BandGrids, counts: list[np.ndarray],
-                                block_size: int | None = None,
-                                on_cases: Callable[[int], None] | None = None) -> LabelledColumns:
-    """:func:`simulate_with_bands` on a table of cases, its results as one array per
-    column (the statuses as :class:`pipeline.model.labels.Labels`,
-    :func:`pipeline.montecarlo.evaluate.case_result_labels`); the cases run in blocks of
-    ``block_size`` (all at once when None), ``on_cases(n)`` called after each (the
-    numbers do not depend on the blocks): :class:`BandPass`.
-    """
+    (:class:`BandPass` on all the cases at once)."""
     band_pass = BandPass(cases, grids)
-    step = block_size or max(band_pass.n_cases, 1)
-    for lo in range(0, band_pass.n_cases, step):
-        hi = min(lo + step, band_pass.n_cases)
-        band_pass.run(lo, hi, counts)
-        if on_cases is not None:
-            on_cases(hi - lo)
-    return band_pass.results()
+    band_pass.run(0, band_pass.n_cases, counts)
+    return pd.DataFrame(model_api.as_text(band_pass.results()))
 
 
 class BandPass:
@@ -166,7 +148,7 @@ class BandPass:
     """
 
     def __init__(self, cases: Columns, grids: BandGrids) -> None:
-        self.cases = cases
+        self.cases, self.grids = cases, grids
         self.params = model_api.batch_parameters(model_columns(cases), mode=grids.mode,
                                                  post_inflation=grids.post_inflation)
         self.n_cases = self.params.shape[0]

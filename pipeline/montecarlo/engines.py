@@ -58,26 +58,25 @@ def run_chunk(cases_path: str, out_dir: str, index: int, start: int, stop: int,
         import numba
 
         numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
-    band_pass, grid_settings = start_chunk(cases_path, out_dir, start, stop, grids)
-    counts = new_chunk_counts(grid_settings)
+    band_pass = start_chunk(cases_path, out_dir, start, stop, grids)
+    counts = new_chunk_counts(band_pass.grids)
     for lo in range(0, band_pass.n_cases, PROGRESS_BLOCK):
         hi = min(lo + PROGRESS_BLOCK, band_pass.n_cases)
         band_pass.run(lo, hi, counts)
         if on_cases is not None:
             on_cases(hi - lo)
-    return finish_chunk(out_dir, index, start, band_pass, grid_settings, [counts], n_highest)
+    return finish_chunk(out_dir, index, start, band_pass, [counts], n_highest)
 
 
 def start_chunk(cases_path: str, out_dir: str, start: int, stop: int,
-                grids: dict[str, Any]) -> tuple[BandPass, BandGrids]:
-    """The band pass of the cases [start, stop) (read from ``cases_path``), ready to run,
-    and the band grids; refuses paths this process cannot see."""
+                grids: dict[str, Any]) -> BandPass:
+    """The band pass of the cases [start, stop) (read from ``cases_path``) on the band
+    grids of these settings, ready to run; refuses paths this process cannot see."""
     check_visible(cases_path, out_dir)
-    grid_settings = BandGrids(**grids)
-    return BandPass(read_case_columns(cases_path, np.arange(start, stop)), grid_settings), grid_settings
+    return BandPass(read_case_columns(cases_path, np.arange(start, stop)), BandGrids(**grids))
 
 
-def finish_chunk(out_dir: str, index: int, start: int, band_pass: BandPass, grids: BandGrids,
+def finish_chunk(out_dir: str, index: int, start: int, band_pass: BandPass,
                  counts: list[list[np.ndarray]], n_highest: int) -> ChunkSummary:
     """Write chunk ``index`` once every block of its band pass has run, its band counts
     those of each thread that ran some (:func:`new_chunk_counts`, summed: integer sums do
@@ -85,7 +84,7 @@ def finish_chunk(out_dir: str, index: int, start: int, band_pass: BandPass, grid
     merged = counts[0] if len(counts) == 1 else \
         [np.concatenate(blocks) for blocks in zip(*counts, strict=True)]
     results = band_pass.results()
-    write_chunk(out_dir, index, results, band_part(grids, merged, band_pass.n_cases))
+    write_chunk(out_dir, index, results, band_part(band_pass.grids, merged, band_pass.n_cases))
     status = results["status"]
     return summarise_chunk(start, status.counts(), status.equals("inflated"),
                            results["peak_force_N"], results["fx_max"], n_highest)
@@ -230,7 +229,7 @@ class SharedChunks:
     def _start(self, task: ChunkTask) -> _RunningChunk:
         cases_path, out_dir, _, start, stop, grids, _ = task
         try:
-            chunk = _RunningChunk(task, *start_chunk(cases_path, out_dir, start, stop, grids))
+            chunk = _RunningChunk(task, start_chunk(cases_path, out_dir, start, stop, grids))
             with self.changed:
                 chunk.claim()  # block 0, this thread's
                 self.running.append(chunk)
@@ -244,7 +243,7 @@ class SharedChunks:
         me = threading.get_ident()
         counts = chunk.counts.get(me)
         if counts is None:
-            counts = new_chunk_counts(chunk.grids)
+            counts = new_chunk_counts(chunk.band_pass.grids)
             with self.changed:
                 chunk.counts[me] = counts
         lo = block * PROGRESS_BLOCK
@@ -256,7 +255,7 @@ class SharedChunks:
                 self.running.remove(chunk)
         if last:
             _, out_dir, index, start, _, _, n_highest = chunk.task
-            summary = finish_chunk(out_dir, index, start, chunk.band_pass, chunk.grids,
+            summary = finish_chunk(out_dir, index, start, chunk.band_pass,
                                    list(chunk.counts.values()), n_highest)
             self.finished.put((chunk.task, summary))
 
@@ -265,8 +264,8 @@ class _RunningChunk:
     """A chunk of :class:`SharedChunks` under way: its band pass, the thread that started
     it, its blocks claimed and done, and the band counts of each thread that ran some."""
 
-    def __init__(self, task: ChunkTask, band_pass: BandPass, grids: BandGrids) -> None:
-        self.task, self.band_pass, self.grids = task, band_pass, grids
+    def __init__(self, task: ChunkTask, band_pass: BandPass) -> None:
+        self.task, self.band_pass = task, band_pass
         self.owner = threading.get_ident()  # the thread that started it
         self.n_blocks = max(1, -(-band_pass.n_cases // PROGRESS_BLOCK))
         self.claimed = self.done = 0

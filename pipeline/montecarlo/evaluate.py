@@ -16,7 +16,7 @@ from pipeline.model.inputs import (
     NUMERICS_INPUTS,
 )
 from pipeline.physics.dimensional import dimensional_columns
-from pipeline.physics.model_form import MODEL_FORM_INPUTS, model_form_columns
+from pipeline.physics.model_form import MODEL_FORM_INPUTS, case_factor, model_form_columns
 
 #: A table of cases or results: a DataFrame, or column name -> one array of values per row.
 Columns = pd.DataFrame | Mapping[str, np.ndarray]
@@ -69,7 +69,6 @@ def case_result_labels(cases: Columns, out: np.ndarray, status: np.ndarray) -> L
                                 **model_api.result_label_columns(out, status)}
     columns.update(dimensional_columns(columns, cases, columns["status"].equals("inflated")))
     n = len(columns["case_id"])
-    factors = [np.asarray(cases[name], dtype=float) if name in cases else np.ones(n)
-               for name in MODEL_FORM_INPUTS]
+    factors = [case_factor(cases, name, n) for name in MODEL_FORM_INPUTS]
     columns.update(model_form_columns(*(columns[name] for name in MODEL_FORM_LOADS), *factors))
     return columns

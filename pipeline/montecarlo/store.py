@@ -72,7 +72,7 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     # page cache without a copy. Scattered rows (the kept histories) are read: a mapping
     # keeps every group it touched resident until it is closed, the whole file for
     # cases spread over it.
-    in_range = rows.size > 0 and rows[-1] - rows[0] + 1 == rows.size and bool(np.all(np.diff(rows) == 1))
+    in_range = rows.size > 0 and bool(np.all(np.diff(rows) == 1))
     pf = pq.ParquetFile(cases_path, memory_map=in_range)
     present = set(pf.schema_arrow.names)
     wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS]
@@ -84,7 +84,7 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
         if inside.size:
             table = _row_group(cases_path, pf, group, wanted)
             local = rows[inside] - offset
-            if np.array_equal(local, np.arange(local[0], local[0] + local.size)):
+            if in_range:
                 pieces.append(table.slice(int(local[0]), int(local.size)))
             else:
                 pieces.append(table.take(pa.array(local)))

@@ -9,6 +9,8 @@ has factors of 1: its loads are the model's alone.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
 
@@ -24,11 +26,13 @@ MODEL_FORM_RESULTS = {
 }
 
 
-def case_factor(cases: pd.DataFrame, column: str) -> np.ndarray:
-    """A factor column of the cases [-]; 1 where the cases have no such column."""
-    if column not in cases.columns:
-        return np.ones(len(cases))
-    return cases[column].to_numpy(dtype=float)
+def case_factor(cases: pd.DataFrame | Mapping[str, np.ndarray], column: str,
+                n_cases: int) -> np.ndarray:
+    """A factor column of the ``n_cases`` cases (a DataFrame or one array per column) [-];
+    1 where the cases have no such column."""
+    if column not in cases:
+        return np.ones(n_cases)
+    return np.asarray(cases[column], dtype=float)
 
 
 def model_form_columns(peak_force_model_N: np.ndarray, inflation_time_model_s: np.ndarray,
@@ -67,10 +71,9 @@ def apply_model_form(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFrame
     time_model = results["inflation_time_model_s" if "inflation_time_model_s" in results
                          else "inflation_time_s"]
     columns = model_form_columns(force_model, time_model,
-                                 case_factor(cases, "model_form_force_factor"),
-                                 case_factor(cases, "model_form_time_factor"))
+                                 *(case_factor(cases, name, len(results))
+                                   for name in MODEL_FORM_INPUTS))
     out = results.copy()
-    for name in ("peak_force_model_N", "inflation_time_model_s", "model_form_factor",
-                 "model_form_time_factor", "peak_force_N", "inflation_time_s"):
-        out[name] = columns[name]
+    for name, values in columns.items():
+        out[name] = values
     return out

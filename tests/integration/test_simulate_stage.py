@@ -107,9 +107,9 @@ def test_threads_sharing_the_blocks_of_a_chunk_write_the_same_parts(sampled, tmp
     helpers = []
     finish = engines.finish_chunk
 
-    def counted(out_dir, index, start, band_pass, grids, counts, n_highest):
+    def counted(out_dir, index, start, band_pass, counts, n_highest):
         helpers.append(len(counts))
-        return finish(out_dir, index, start, band_pass, grids, counts, n_highest)
+        return finish(out_dir, index, start, band_pass, counts, n_highest)
 
     monkeypatch.setattr(engines, "finish_chunk", counted)
     before = numba.get_num_threads()

@@ -167,6 +167,22 @@ def test_case_tables_and_the_drag_table_load_no_pandas():
     assert out.stdout.strip() == "False"
 
 
+@pytest.mark.parametrize("experiment", ["default", "dgb_dimensionless_sweep"])
+def test_the_sample_stage_loads_no_pandas(experiment, tmp_path):
+    """The whole stage, from the command line to cases.parquet: a dimensional and a
+    dimensionless experiment."""
+    import subprocess
+    import sys
+
+    script = ("import sys; from pipeline.cli import main; "
+              f"status = main(['sample', '--experiment', 'experiments/{experiment}.yaml', "
+              f"'--out', {str(tmp_path)!r}, '--n', '2048']); "
+              "print(status, 'pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "0 False"
+    assert (tmp_path / "cases.parquet").exists()
+
+
 def test_text_array_holds_each_rows_text():
     texts = ["", "k_t", "k_t, mach", "é"]
     index = np.array([2, 0, 0, 1, 3, 2, 1], dtype=np.intp)

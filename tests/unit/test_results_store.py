@@ -12,6 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.model import api
+from pipeline.model import kernel as k
 from pipeline.model.inputs import RESULT_COLUMNS
 from pipeline.model.labels import Labels
 from pipeline.montecarlo.histories import (
@@ -64,7 +65,7 @@ def test_results_table_is_what_pandas_makes_of_the_same_columns():
 
 
 @pytest.mark.parametrize("n", [1, 2047, 2048, 5001])
-def test_parameter_matrix_is_the_column_by_column_fill(n):
+def test_parameter_matrix_is_the_column_by_column_fill(n, monkeypatch):
     rng = np.random.default_rng(n)
     cases = {"k_t": rng.uniform(5, 50, n), "k_p": rng.uniform(0.5, 3, n),
              "rtol": np.full(n, 1e-7), "gamma0": rng.uniform(0, 0.4, n)}
@@ -73,6 +74,17 @@ def test_parameter_matrix_is_the_column_by_column_fill(n):
     for name in ("k_t", "k_p", "rtol", "gamma0"):
         np.testing.assert_array_equal(params[:, api.PARAMETER_SLOTS[name]], cases[name])
     np.testing.assert_array_equal(params[:, api.PARAMETER_SLOTS["atol"]], api.NUMERICS_DEFAULTS["atol"])
+    # the derived slots: the collapse radius, the stall ratio, the mode and its held phase
+    r0 = params[:, api.PARAMETER_SLOTS["r0"]]
+    np.testing.assert_array_equal(params[:, k.P_R_COLLAPSE],
+                                  api.NUMERICS_DEFAULTS["collapse_fraction"] * r0)
+    np.testing.assert_array_equal(params[:, k.P_U_STALL], api.NUMERICS_DEFAULTS["stall_velocity_ratio"])
+    np.testing.assert_array_equal(params[:, k.P_MODE], k.MODE_CONTINUED)
+    np.testing.assert_array_equal(params[:, k.P_POST_INFLATION], 0.5)
+    # every slot as one fill of whole columns (a single block) gives it
+    monkeypatch.setattr(api, "PARAMETER_BLOCK", n + 1)
+    np.testing.assert_array_equal(api.batch_parameters(cases, mode="continued", post_inflation=0.5),
+                                  params)
 
 
 def test_results_written_in_place_by_blocks_are_the_kernels_on_the_whole():
