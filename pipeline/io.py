@@ -162,15 +162,24 @@ def arrow_table(columns: Mapping[str, np.ndarray]) -> pa.Table:
     arrays are built from their buffers: ``pa.array`` would import pandas (0.2 s) to ask
     whether each column is a Series.
     """
-    return pa.table({name: _arrow_array(values) for name, values in columns.items()})
+    return pa.table({name: arrow_array(values) for name, values in columns.items()})
 
 
-def _arrow_array(values: np.ndarray) -> pa.Array:
+def arrow_array(values: np.ndarray, nan_as_null: bool = False) -> pa.Array:
+    """The Arrow array of a numpy column (:func:`arrow_table`'s rule), built from its
+    buffers; with ``nan_as_null``, NaN floats are nulls (as pandas converts them)."""
     import numpy as np
 
     if values.dtype.kind in "iuf":
         values = np.ascontiguousarray(values)
-        return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), values.size, [None, pa.py_buffer(values)])
+        validity, n_null = None, 0
+        if nan_as_null and values.dtype.kind == "f":
+            valid = ~np.isnan(values)
+            n_null = values.size - int(np.count_nonzero(valid))
+            if n_null:
+                validity = pa.py_buffer(np.packbits(valid, bitorder="little"))
+        return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), values.size,
+                                     [validity, pa.py_buffer(values)], null_count=n_null)
     if values.dtype.kind == "b":
         bits = np.packbits(np.ascontiguousarray(values, dtype=bool), bitorder="little")
         return pa.Array.from_buffers(pa.bool_(), values.size, [None, pa.py_buffer(bits)])
@@ -204,22 +213,53 @@ def text_array(texts: Sequence[str], index: np.ndarray) -> pa.Array:
     return pa.Array.from_buffers(pa.large_string(), index.size, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
+def float_array(values: np.ndarray) -> pa.Array:
+    """A float64 Arrow array over the buffer of ``values`` (no copy for a contiguous
+    float64 array): ``pa.array`` would import pandas."""
+    import numpy as np
+
+    return arrow_array(np.asarray(values, dtype=np.float64))
+
+
+def column_values(column: pa.Array | pa.ChunkedArray) -> np.ndarray:
+    """The values of a numeric Arrow column as a numpy array, read from its buffers (a
+    view of a single chunk without nulls): ``to_numpy`` of a chunked column imports
+    pandas (0.2 s). Null floats read as NaN; other types (text, nulls in integers) go
+    through ``to_numpy``."""
+    import numpy as np
+
+    if isinstance(column, pa.ChunkedArray):
+        chunks = [c for c in column.chunks if len(c)]
+        if not chunks:
+            return np.empty(0, dtype=column.type.to_pandas_dtype())
+        if len(chunks) > 1:
+            return np.concatenate([column_values(c) for c in chunks])
+        column = chunks[0]
+    floating = pa.types.is_floating(column.type)
+    if not (floating or pa.types.is_integer(column.type)) or (column.null_count and not floating):
+        return column.to_numpy(zero_copy_only=False)
+    dtype = np.dtype(column.type.to_pandas_dtype())
+    values = np.frombuffer(column.buffers()[1], dtype=dtype, count=len(column),
+                           offset=column.offset * dtype.itemsize)
+    if column.null_count:
+        bits = np.frombuffer(column.buffers()[0], dtype=np.uint8)
+        valid = np.unpackbits(bits, bitorder="little")[column.offset:column.offset + len(column)]
+        values = np.where(valid.astype(bool), values, np.nan)
+    return values
+
+
 def one_value_columns(table: pa.Table) -> list[str]:
     """The numeric columns of ``table`` that hold one value on every row (the constants of
     a case table, worth a dictionary: :class:`ParquetBlockWriter`), read from their
     buffers (``to_numpy`` would import pandas)."""
-    import numpy as np
 
     out = []
     for name in table.column_names:
         column = table.column(name)
-        kind = "f" if pa.types.is_floating(column.type) else "i" if pa.types.is_signed_integer(column.type) \
-            else "u" if pa.types.is_unsigned_integer(column.type) else None
-        if kind is None or column.null_count or len(column) == 0:
+        numeric = pa.types.is_floating(column.type) or pa.types.is_integer(column.type)
+        if not numeric or column.null_count or len(column) == 0:
             continue
-        dtype = np.dtype(f"{kind}{column.type.bit_width // 8}")
-        chunks = [np.frombuffer(c.buffers()[1], dtype=dtype, count=len(c), offset=c.offset * dtype.itemsize)
-                  for c in column.chunks if len(c)]
+        chunks = [column_values(c) for c in column.chunks if len(c)]
         first = chunks[0][0]
         if all((values == first).all() for values in chunks):
             out.append(name)

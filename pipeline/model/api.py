@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.model import inputs
 from pipeline.model import kernel as _k
@@ -51,6 +51,9 @@ from pipeline.model.results import (
     result_label_columns,
 )
 
+if TYPE_CHECKING:  # pandas takes 0.2 s to import: only the functions returning a DataFrame do
+    import pandas as pd
+
 __all__ = [
     "CONTINUED_STATUS_MEANINGS",
     "CONTINUED_STATUS_NAMES",
@@ -76,6 +79,7 @@ __all__ = [
     "result_label_columns",
     "run_kernel",
     "run_kernel_bands",
+    "run_kernel_history",
 ]
 
 #: The kernel's code of each mode of :data:`MODES`.
@@ -262,6 +266,8 @@ def inflate(
     -------
     InflationResult
     """
+    import pandas as pd
+
     arguments = dict(locals())  # every parameter above, by name
     p = parameter_matrix(complete_inputs(arguments) | numerics(arguments), 1)[0]
     out = np.empty(_k.N_OUT)
@@ -336,6 +342,8 @@ def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     :data:`RESULT_COLUMNS`. The thread count is numba's (``numba.set_num_threads``);
     the numbers do not depend on it.
     """
+    import pandas as pd
+
     out, status = run_kernel(batch_parameters(cases, **settings))
     return pd.DataFrame(result_columns(out, status), index=cases.index)
 
@@ -395,6 +403,8 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
     out, status = run_kernel_bands(batch_parameters(cases, **settings), grid_t_star, grid_time,
                                    time_to_t_star, grid_t_normalized, force_scale, fx_edges,
                                    force_edges, counts)
+    import pandas as pd
+
     return pd.DataFrame(result_columns(out, status), index=cases.index)
 
 
@@ -463,7 +473,17 @@ def inflate_batch_history(
     :data:`HISTORY_COLUMNS`; NaN where a case had ended or, when normalized, where a case
     did not inflate).
     """
-    params = batch_parameters(cases, **settings)
+    import pandas as pd
+
+    out, status, hist = run_kernel_history(batch_parameters(cases, **settings), grid, normalized)
+    return pd.DataFrame(result_columns(out, status), index=cases.index), hist
+
+
+def run_kernel_history(params: np.ndarray, grid: np.ndarray,
+                       normalized: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Results and time histories of every row of a parameter matrix
+    (:func:`batch_parameters`) on a grid (as for :func:`inflate_batch_history`); returns
+    (results, status codes, history array of shape (n, m, 8))."""
     grid = np.asarray(grid, dtype=float)
     n = params.shape[0]
     if normalized:
@@ -476,4 +496,4 @@ def inflate_batch_history(
     hist = np.empty((n, grids.shape[1], _k.N_HIST))
     if n:
         _k.integrate_batch_history(params, grids, out, status, hist, block_count(n))
-    return pd.DataFrame(result_columns(out, status), index=cases.index), hist
+    return out, status, hist

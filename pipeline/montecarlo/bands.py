@@ -20,9 +20,9 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.model import api as model_api
@@ -37,6 +37,9 @@ from pipeline.montecarlo.evaluate import (
 from pipeline.montecarlo.store import case_count, read_case_columns
 from pipeline.physics.dimensional import force_scale
 from pipeline.stats.quantile_bands import QuantileBands
+
+if TYPE_CHECKING:  # simulate runs on columns, without pandas
+    import pandas as pd
 
 #: The force-history bands: (axis, quantity).
 BAND_PAIRS = [("t_star", "f_x"), ("time_s", "force_N"), ("t_normalized", "f_x"),
@@ -133,6 +136,8 @@ def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
     (:class:`BandPass` on all the cases at once)."""
     band_pass = BandPass(cases, grids)
     band_pass.run(0, band_pass.n_cases, counts)
+    import pandas as pd
+
     return pd.DataFrame(model_api.as_text(band_pass.results()))
 
 

@@ -4,9 +4,9 @@ from the case columns, its results with case_id and their dimensional forms."""
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
-import pandas as pd
 
 from pipeline.model import api as model_api
 from pipeline.model.inputs import (
@@ -18,8 +18,11 @@ from pipeline.model.inputs import (
 from pipeline.physics.dimensional import dimensional_columns
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, case_factor, model_form_columns
 
+if TYPE_CHECKING:  # simulate reads and writes columns: pandas (0.2 s) only for DataFrames
+    import pandas as pd
+
 #: A table of cases or results: a DataFrame, or column name -> one array of values per row.
-Columns = pd.DataFrame | Mapping[str, np.ndarray]
+Columns: TypeAlias = "pd.DataFrame | Mapping[str, np.ndarray]"
 #: Results with their text columns (the statuses) as :class:`pipeline.model.labels.Labels`.
 LabelledColumns = dict[str, np.ndarray | model_api.Labels]
 
@@ -43,6 +46,8 @@ def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,
     (columns as read by :func:`pipeline.montecarlo.store.read_case_columns`), in the model's
     ``mode`` ("paper" or "continued", :data:`pipeline.model.inputs.MODES`) with the held
     phase ``post_inflation`` t_i* long [-] in the continued mode."""
+    import pandas as pd
+
     return pd.DataFrame(simulate_case_columns(cases, mode, post_inflation))
 
 

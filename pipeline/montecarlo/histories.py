@@ -9,7 +9,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
@@ -103,7 +102,7 @@ def highest_loads(ids: np.ndarray, loads: np.ndarray, n: int) -> np.ndarray:
 
 def select_histories(out: Path, summaries: list[ChunkSummary], n_highest: int, n_random: int,
                      seed: int, n_points: int, mode: str = DEFAULT_MODE,
-                     post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
+                     post_inflation: float = DEFAULT_POST_INFLATION) -> dict[str, np.ndarray]:
     """Histories of the ``n_highest`` highest-load and of ``n_random`` randomly chosen
     inflated cases of the finished results in ``out`` (the :class:`ChunkSummary` of every
     chunk, in case order), written to out/histories.parquet.
@@ -123,25 +122,29 @@ def select_histories(out: Path, summaries: list[ChunkSummary], n_highest: int, n
         if len(pool) else np.empty(0, dtype=np.int64)
     chosen = np.concatenate([highest, random_ids]).astype(np.int64)
     selection = ["highest_load"] * len(highest) + ["random"] * len(random_ids)
-    frame = history_table(out / "cases.parquet", chosen, selection, n_points, mode,
+    table = history_table(out / "cases.parquet", chosen, selection, n_points, mode,
                           post_inflation)
-    io.write_parquet(out / "histories.parquet", frame, units=HISTORY_UNITS)
-    return frame
+    io.write_parquet(out / "histories.parquet", io.arrow_table(table), units=HISTORY_UNITS)
+    return table
 
 
 def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
                   n_points: int, mode: str = DEFAULT_MODE,
-                  post_inflation: float = DEFAULT_POST_INFLATION) -> pd.DataFrame:
+                  post_inflation: float = DEFAULT_POST_INFLATION) -> dict[str, np.ndarray]:
     """Long table of histories, uniform in t / t_i from 0 to 1 (paper mode) or to
-    1 + post_inflation (continued mode), for the given cases."""
+    1 + post_inflation (continued mode), for the given cases: the columns of
+    :data:`HISTORY_UNITS`, in order, one array each."""
     columns = list(HISTORY_UNITS)
     if len(case_ids) == 0:
-        return pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
+        empty = {"case_id": np.empty(0, dtype=np.int64), "selection": np.empty(0, dtype=object)}
+        return {c: empty.get(c, np.empty(0)) for c in columns}
     cases = read_case_columns(cases_path, case_ids)
     end = 1.0 + post_inflation if mode == "continued" else 1.0
-    results, hist = model_api.inflate_batch_history(
-        pd.DataFrame(model_columns(cases)), np.linspace(0.0, end, n_points),
-        normalized=True, mode=mode, post_inflation=post_inflation)
+    params = model_api.batch_parameters(model_columns(cases), mode=mode,
+                                        post_inflation=post_inflation)
+    out, status, hist = model_api.run_kernel_history(params, np.linspace(0.0, end, n_points),
+                                                     normalized=True)
+    t_inflation = model_api.result_columns(out, status)["t_inflation"]
     case_of_row, point = np.nonzero(np.isfinite(hist[:, :, HISTORY_COLUMNS.index("t")]))
     rows = hist[case_of_row, point]
     table = {name: rows[:, j] for j, name in enumerate(HISTORY_COLUMNS)}
@@ -153,8 +156,8 @@ def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
         "case_id": np.asarray(case_ids, dtype=np.int64)[case_of_row],
         "selection": np.asarray(selection, dtype=object)[case_of_row],
         "time_s": t * rp / v0,
-        "t_normalized": t / results["t_inflation"].to_numpy()[case_of_row],
+        "t_normalized": t / t_inflation[case_of_row],
         "force_N": table["f_x"] * force_scale(cases)[case_of_row],
         "x0": x0[case_of_row], "rp_m": rp, "velocity_m_s": v0,
     })
-    return pd.DataFrame({name: table[name] for name in columns})
+    return {name: table[name] for name in columns}

@@ -26,10 +26,9 @@ import os
 import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -40,6 +39,9 @@ from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
 from pipeline.model.labels import Labels
 from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, MODEL_FORM_RESULTS
+
+if TYPE_CHECKING:  # the readers of results into DataFrames import it: simulate does not
+    import pandas as pd
 
 #: Columns of a results part, with units.
 RESULT_UNITS = {"case_id": "1", "status": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS}
@@ -87,14 +89,14 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
             if in_range:
                 pieces.append(table.slice(int(local[0]), int(local.size)))
             else:
-                pieces.append(table.take(pa.array(local)))
+                pieces.append(table.take(io.arrow_array(local)))
             order.append(inside)
         offset += size
     if not pieces:
         columns = {c: np.empty(0, dtype=np.int64 if c == "case_id" else float) for c in wanted}
         return _with_dimensions(columns, 0)
     table = pa.concat_tables(pieces)
-    columns = {c: table.column(c).to_numpy() for c in wanted}
+    columns = {c: io.column_values(table.column(c)) for c in wanted}
     position = np.empty(rows.size, dtype=np.int64)
     position[np.concatenate(order)] = np.arange(rows.size)
     if np.any(position != np.arange(rows.size)):  # ascending rows (a range) keep their order
@@ -166,12 +168,8 @@ def results_table(columns: Mapping[str, np.ndarray | Labels]) -> pa.Table:
 
 def _arrow_column(values: np.ndarray | Labels) -> pa.Array:
     if isinstance(values, Labels):  # the names taken by code: no Python string per row
-        return pa.array(values.names, type=pa.large_string()).take(values.codes)
-    if values.dtype == object:
-        return pa.array(values, type=pa.large_string())
-    if values.dtype.kind == "f" and not np.isnan(values).any():
-        return pa.array(values)  # no NaN to make null: the array wrapped, not scanned again
-    return pa.array(values, from_pandas=True)
+        return io.text_array(values.names, values.codes)
+    return io.arrow_array(values, nan_as_null=True)
 
 
 #: Time stamp of every member of a bands part: the zip format stores one, np.savez the
@@ -240,6 +238,8 @@ def read_results(out_dir: str | os.PathLike, columns: Iterable[str] | None = Non
     """All results of a finished simulation; refuses an unfinished one, or one computed
     from other cases than the ``cases.parquet`` beside it
     (:func:`pipeline.contracts.plan.check_results_match_cases`)."""
+    import pandas as pd
+
     out = Path(out_dir)
     check_results_match_cases(out)
     return pd.concat(list(iter_results(out / "results", list(columns) if columns else None)),

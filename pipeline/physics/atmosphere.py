@@ -26,8 +26,9 @@ References
 from __future__ import annotations
 
 import numpy as np
-import pyarrow as pa
 import pyarrow.compute as pc
+
+from pipeline import io
 
 #: Geometric altitudes over which the standard is used [m]: from its lowest tabulated
 #: altitude to 86 km, where its homogeneous-mixture layers end.
@@ -52,26 +53,16 @@ DENSITY_FACTOR = 0.00348367635597379
 SOUND_FACTOR = 401.87430086589046
 
 
-def _float_array(values: np.ndarray) -> pa.Array:
-    return pa.Array.from_buffers(pa.float64(), values.size, [None, pa.py_buffer(np.ascontiguousarray(values))])
-
-
-def _values(array: pa.Array) -> np.ndarray:
-    """The floats of an Arrow array without nulls, read from its buffer (a view):
-    ``to_numpy`` and ``pa.scalar`` would import pandas."""
-    return np.frombuffer(array.buffers()[1], dtype=np.float64, count=len(array), offset=8 * array.offset)
-
-
 def _libm_exp(values: np.ndarray) -> np.ndarray:
     """exp of every value with the C library's rounding, as [2] gets it (``math.exp``),
     where numpy's vectorised ``exp`` may differ in the last bit: Arrow's kernel calls the
     C library's ``exp`` in a compiled loop, without the GIL."""
-    return _values(pc.exp(_float_array(values)))
+    return io.column_values(pc.exp(io.float_array(values)))
 
 
 def _libm_pow(values: np.ndarray, exponent: float) -> np.ndarray:
     """values ** exponent with the C library's rounding (``math.pow``), as :func:`_libm_exp`."""
-    return _values(pc.power(_float_array(values), _float_array(np.array([exponent]))[0]))
+    return io.column_values(pc.power(io.float_array(values), io.float_array(np.array([exponent]))[0]))
 
 
 def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -10,9 +10,12 @@ has factors of 1: its loads are the model's alone.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # the functions on arrays are simulate's, which imports no pandas
+    import pandas as pd
 
 #: Columns of a case that carry the factors [-].
 MODEL_FORM_INPUTS = ["model_form_force_factor", "model_form_time_factor"]

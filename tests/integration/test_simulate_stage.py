@@ -219,6 +219,20 @@ def test_killed_run_resumes_to_the_same_dataset(sampled, tmp_path):
         sorted(p.name for p in (reference / "results").glob("part-*"))
 
 
+def test_the_simulate_stage_loads_no_pandas(sampled, tmp_path):
+    """From the command line to the results, bands and kept histories, on columns of
+    arrays: pandas (0.2 s to import) is for the stages that analyse the results."""
+    out = _copy_cases(sampled, tmp_path / "mc")
+    script = ("import sys; from pipeline.cli import main; "
+              f"status = main(['simulate', '--out', {str(out)!r}, '--params', {_params(tmp_path)!r}]); "
+              "print(status, 'pandas' in sys.modules)")
+    run = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
+                         check=True)
+    assert run.stdout.strip().splitlines()[-1] == "0 False"
+    histories = pd.read_parquet(out / "histories.parquet")
+    assert len(_results(out)) == N_CASES and histories["case_id"].nunique() == 3 + 5
+
+
 def test_refuses_a_missing_cases_file(tmp_path, capsys):
     assert main(["simulate", "--out", str(tmp_path / "nothing"), "--params", _params(tmp_path)]) == 2
     err = capsys.readouterr().err

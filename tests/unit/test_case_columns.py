@@ -162,6 +162,7 @@ def test_case_tables_and_the_drag_table_load_no_pandas():
               "projected_area_drag_coefficient('ringsail', np.ones(3), 0.35); io.arrow_table({'i': np.arange(3), "
               "'x': np.ones(3), 'b': np.ones(3, bool), 't': np.array(['a', '', 'a'], dtype=object)}); "
               "io.one_value_columns(io.arrow_table({'x': np.ones(3)})); "
+              "io.column_values(io.arrow_array(np.array([1.0, np.nan]), nan_as_null=True)); "
               "print('pandas' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
@@ -181,6 +182,28 @@ def test_the_sample_stage_loads_no_pandas(experiment, tmp_path):
     out = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "0 False"
     assert (tmp_path / "cases.parquet").exists()
+
+
+def test_arrow_arrays_from_buffers_are_pyarrows_own_conversion():
+    """io.arrow_array (NaN to null or kept) and io.column_values against pyarrow's own
+    conversions, on single and chunked, sliced, nullable columns."""
+    values = np.array([1.5, np.nan, -2.0, np.inf, np.nan, 0.0, 7.0, 8.0, 9.0])
+    for nan_as_null in (False, True):
+        built, expected = io.arrow_array(values, nan_as_null=nan_as_null), pa.array(values, from_pandas=nan_as_null)
+        built.validate(full=True)
+        assert built.type == expected.type and built.null_count == expected.null_count
+        assert built.is_null().to_pylist() == expected.is_null().to_pylist()
+        np.testing.assert_array_equal(np.array(built.to_pylist(), dtype=float),
+                                      np.array(expected.to_pylist(), dtype=float))
+    ints = np.arange(-3, 6, dtype=np.int64)
+    assert io.arrow_array(ints).equals(pa.array(ints))
+    nullable = pa.array(values, from_pandas=True)
+    for column in (nullable, nullable.slice(1, 6), pa.chunked_array([nullable.slice(0, 4), nullable.slice(4)]),
+                   pa.chunked_array([pa.array(ints).slice(2)]), pa.chunked_array([], type=pa.float64())):
+        expected = column.to_numpy() if isinstance(column, pa.ChunkedArray) else column.to_numpy(zero_copy_only=False)
+        got = io.column_values(column)
+        assert got.dtype == expected.dtype
+        np.testing.assert_array_equal(got, expected)
 
 
 def test_text_array_holds_each_rows_text():
