@@ -96,6 +96,27 @@ def test_compiled_counts_equal_quantile_bands_add():
               QuantileBands(edges, 17).add(values))
 
 
+def test_compiled_slots_are_searchsorted_on_and_next_to_every_edge():
+    """The compiled slot (a guess from uniform spacing, corrected against the edges)
+    against ``np.searchsorted(edges, x, side="right")`` (edges[-1] in the last bin, NaN in
+    the last slot) on the edges, their neighbouring floats and points a fraction of a bin
+    either side, for uniform edges and others."""
+    for edges in (np.linspace(0.0, 2.4e5, 2001), np.linspace(-1.3, 7.7, 401),
+                  np.geomspace(1e-3, 1e3, 301), np.linspace(0.0, 1.0, 11) ** 2):
+        width = np.diff(edges).min()
+        values = np.concatenate([edges, np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf),
+                                 edges + 1e-7 * width, edges - 1e-7 * width, edges + 1e-5 * width,
+                                 edges - 3e-6 * width, edges + 0.5 * width,
+                                 [np.nan, np.inf, -np.inf, 0.0, -0.0, 1e308, -1e308]])
+        expected = np.searchsorted(edges, values, side="right")
+        expected[values == edges[-1]] = edges.size - 1
+        expected[np.isnan(values)] = edges.size + 1
+        counts = np.zeros((values.size, edges.size + 2), dtype=np.int64)
+        k.histogram_counts(values[None, :], edges, counts)
+        np.testing.assert_array_equal(counts.argmax(axis=1), expected)
+        assert counts.sum() == values.size
+
+
 def test_from_counts_refuses_a_wrong_layout():
     edges = np.linspace(0.0, 1.0, 11)
     with pytest.raises(InputError, match="counts"):
