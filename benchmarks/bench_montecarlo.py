@@ -8,7 +8,9 @@ timed stages), runs each stage as its own process under /usr/bin/time -v (when p
 and prints the wall time and peak resident memory of each, then times the bare kernel
 (``pipeline.model.inflate_batch`` on the model inputs of the same cases.parquet, every
 numba thread, warm, in the mode of the simulation's params: continued by default) in
-this process, and prints the ratio (sample + simulate) / kernel. Timings from different
+this process, and prints the ratio (sample + simulate) / kernel. The warm-up's wall
+time is the stages' fixed cost (starting, importing, loading the compiled kernel, for
+few cases): the ratio of the rest to the kernel is printed too. Timings from different
 machines or runs are not comparable: compare the ratio, measured in one run.
 """
 
@@ -87,8 +89,8 @@ def main() -> None:
     # than compile (a changed kernel compiles for several seconds).
     warm = f"{args.out}_warmup"
     shutil.rmtree(warm, ignore_errors=True)
-    run("warm-up", ["sample", "--experiment", args.experiment, "--out", warm, "--n", "2048"])
-    run("warm-up", ["simulate", "--out", warm, "--params", args.params])
+    fixed_s = run("warm-up", ["sample", "--experiment", args.experiment, "--out", warm, "--n", "2048"])[0]
+    fixed_s += run("warm-up", ["simulate", "--out", warm, "--params", args.params])[0]
     shutil.rmtree(warm, ignore_errors=True)
     shutil.rmtree(args.out, ignore_errors=True)
     sample_s, sample_mb = run("sample", ["sample", "--experiment", args.experiment, "--out", args.out,
@@ -105,6 +107,8 @@ def main() -> None:
     print(f"kernel    {kernel_s:7.1f} s  (inflate_batch, {threads} threads, warm, mode {mode})")
     print(f"ratio     sample / kernel {sample_s / kernel_s:.3f}, simulate / kernel "
           f"{sim_s / kernel_s:.3f}, (sample + simulate) / kernel {(sample_s + sim_s) / kernel_s:.3f}")
+    print(f"fixed     {fixed_s:7.1f} s  (the warm-up: both stages on 2,048 cases); "
+          f"(sample + simulate - fixed) / kernel {(sample_s + sim_s - fixed_s) / kernel_s:.3f}")
 
 
 if __name__ == "__main__":
