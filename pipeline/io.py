@@ -213,19 +213,11 @@ def text_array(texts: Sequence[str], index: np.ndarray) -> pa.Array:
     return pa.Array.from_buffers(pa.large_string(), index.size, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
-def float_array(values: np.ndarray) -> pa.Array:
-    """A float64 Arrow array over the buffer of ``values`` (no copy for a contiguous
-    float64 array): ``pa.array`` would import pandas."""
-    import numpy as np
-
-    return arrow_array(np.asarray(values, dtype=np.float64))
-
-
 def column_values(column: pa.Array | pa.ChunkedArray) -> np.ndarray:
-    """The values of a numeric Arrow column as a numpy array, read from its buffers (a
-    view of a single chunk without nulls): ``to_numpy`` of a chunked column imports
-    pandas (0.2 s). Null floats read as NaN; other types (text, nulls in integers) go
-    through ``to_numpy``."""
+    """The values of a numeric or boolean Arrow column as a numpy array, read from its
+    buffers (a view of a single numeric chunk without nulls): ``to_numpy`` of a chunked
+    column imports pandas (0.2 s). Null floats read as NaN; other types (text, nulls in
+    integers or booleans) go through ``to_numpy``."""
     import numpy as np
 
     if isinstance(column, pa.ChunkedArray):
@@ -235,6 +227,9 @@ def column_values(column: pa.Array | pa.ChunkedArray) -> np.ndarray:
         if len(chunks) > 1:
             return np.concatenate([column_values(c) for c in chunks])
         column = chunks[0]
+    if pa.types.is_boolean(column.type) and not column.null_count:  # bits, least first
+        bits = np.unpackbits(np.frombuffer(column.buffers()[1], dtype=np.uint8), bitorder="little")
+        return bits[column.offset:column.offset + len(column)].astype(bool)
     floating = pa.types.is_floating(column.type)
     if not (floating or pa.types.is_integer(column.type)) or (column.null_count and not floating):
         return column.to_numpy(zero_copy_only=False)

@@ -19,6 +19,7 @@ from pipeline.model.inputs import (
     DEFAULT_POST_INFLATION,
     HISTORY_COLUMNS,
     PAPER_X0,
+    RESULT_COLUMNS,
 )
 from pipeline.montecarlo.evaluate import model_columns
 from pipeline.montecarlo.store import read_case_columns
@@ -78,14 +79,16 @@ def summarise_chunk(start: int, status_counts: dict[str, int], inflated: np.ndar
 
 def read_chunk_summary(part: Path, start: int, n_highest: int) -> ChunkSummary:
     """The :class:`ChunkSummary` of a results part written before (a resumed run)."""
-    table = pq.read_table(part, columns=["status", "peak_force_N", "fx_max"])
+    # ParquetFile, not read_table: that goes through pyarrow.dataset, which imports pandas
+    table = pq.ParquetFile(part).read(columns=["status", "peak_force_N", "fx_max"])
     status = table.column("status")
     found = pc.value_counts(status)
     counts = {str(name): int(count) for name, count in
               sorted(zip(found.field("values").to_pylist(), found.field("counts").to_pylist()))}
-    inflated = pc.equal(status, "inflated").to_numpy(zero_copy_only=False)
-    return summarise_chunk(start, counts, inflated, table.column("peak_force_N").to_numpy(),
-                           table.column("fx_max").to_numpy(), n_highest)
+    inflated_text = io.text_array(["inflated"], np.zeros(1, dtype=np.intp))[0]  # pa.scalar imports pandas
+    inflated = io.column_values(pc.equal(status, inflated_text))
+    return summarise_chunk(start, counts, inflated, io.column_values(table.column("peak_force_N")),
+                           io.column_values(table.column("fx_max")), n_highest)
 
 
 def highest_loads(ids: np.ndarray, loads: np.ndarray, n: int) -> np.ndarray:
@@ -142,9 +145,9 @@ def history_table(cases_path: Path, case_ids: np.ndarray, selection: list[str],
     end = 1.0 + post_inflation if mode == "continued" else 1.0
     params = model_api.batch_parameters(model_columns(cases), mode=mode,
                                         post_inflation=post_inflation)
-    out, status, hist = model_api.run_kernel_history(params, np.linspace(0.0, end, n_points),
+    out, _, hist = model_api.run_kernel_history(params, np.linspace(0.0, end, n_points),
                                                      normalized=True)
-    t_inflation = model_api.result_columns(out, status)["t_inflation"]
+    t_inflation = out[:, list(RESULT_COLUMNS).index("t_inflation")]
     case_of_row, point = np.nonzero(np.isfinite(hist[:, :, HISTORY_COLUMNS.index("t")]))
     rows = hist[case_of_row, point]
     table = {name: rows[:, j] for j, name in enumerate(HISTORY_COLUMNS)}

@@ -57,12 +57,12 @@ def _libm_exp(values: np.ndarray) -> np.ndarray:
     """exp of every value with the C library's rounding, as [2] gets it (``math.exp``),
     where numpy's vectorised ``exp`` may differ in the last bit: Arrow's kernel calls the
     C library's ``exp`` in a compiled loop, without the GIL."""
-    return io.column_values(pc.exp(io.float_array(values)))
+    return io.column_values(pc.exp(io.arrow_array(values)))
 
 
 def _libm_pow(values: np.ndarray, exponent: float) -> np.ndarray:
     """values ** exponent with the C library's rounding (``math.pow``), as :func:`_libm_exp`."""
-    return io.column_values(pc.power(io.float_array(values), io.float_array(np.array([exponent]))[0]))
+    return io.column_values(pc.power(io.arrow_array(values), io.arrow_array(np.array([exponent]))[0]))
 
 
 def atmosphere(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -95,13 +95,8 @@ def mass_ratio(mass_kg, density_kg_m3, radius_m) -> np.ndarray:
     -------
     ndarray : k [-], the mass over that of the air in a sphere of radius R.
     """
-    return 3.0 * np.asarray(mass_kg, dtype=float) / _air_sphere(density_kg_m3, radius_m)
-
-
-def _air_sphere(density_kg_m3, radius_m) -> np.ndarray:
-    """4 rho pi R^3, in the order of operations of :func:`mass_ratio`: three times the
-    mass of air in the sphere of radius R [kg], computed once for all of a case's masses."""
-    return 4.0 * np.asarray(density_kg_m3, dtype=float) * np.pi * np.asarray(radius_m, dtype=float) ** 3
+    m = np.asarray(mass_kg, dtype=float)
+    return 3.0 * m / (4.0 * np.asarray(density_kg_m3, dtype=float) * np.pi * np.asarray(radius_m, dtype=float) ** 3)
 
 
 def froude_number(velocity_m_s, radius_m, g: float = G0) -> np.ndarray:
@@ -315,9 +310,8 @@ def _add_dimensional(out: dict[str, np.ndarray], source: str | None) -> None:
     out["rp_m"] = rp
     out["sp_m2"] = np.pi * rp**2
     out["c_d_table"] = _table_c_d(groups, air["mach"])
-    air_sphere = _air_sphere(rho, rp)
-    k_f = 3.0 * np.asarray(out["forebody_mass_kg"], dtype=float) / air_sphere  # mass_ratio's numbers
-    k_p = 3.0 * np.asarray(out["parachute_mass_kg"], dtype=float) / air_sphere
+    k_f = mass_ratio(out["forebody_mass_kg"], rho, rp)
+    k_p = mass_ratio(out["parachute_mass_kg"], rho, rp)
     out["k_f"] = k_f
     out["k_t"] = k_f + k_p
     out["k_p"] = k_p

@@ -221,10 +221,12 @@ def test_killed_run_resumes_to_the_same_dataset(sampled, tmp_path):
 
 def test_the_simulate_stage_loads_no_pandas(sampled, tmp_path):
     """From the command line to the results, bands and kept histories, on columns of
-    arrays: pandas (0.2 s to import) is for the stages that analyse the results."""
+    arrays, and again on resuming (the chunks' summaries read back from the parts):
+    pandas (0.2 s to import) is for the stages that analyse the results."""
     out = _copy_cases(sampled, tmp_path / "mc")
+    args = f"['simulate', '--out', {str(out)!r}, '--params', {_params(tmp_path)!r}]"
     script = ("import sys; from pipeline.cli import main; "
-              f"status = main(['simulate', '--out', {str(out)!r}, '--params', {_params(tmp_path)!r}]); "
+              f"status = main({args}) + main({args}); "
               "print(status, 'pandas' in sys.modules)")
     run = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
                          check=True)

@@ -199,7 +199,8 @@ def test_arrow_arrays_from_buffers_are_pyarrows_own_conversion():
     assert io.arrow_array(ints).equals(pa.array(ints))
     nullable = pa.array(values, from_pandas=True)
     for column in (nullable, nullable.slice(1, 6), pa.chunked_array([nullable.slice(0, 4), nullable.slice(4)]),
-                   pa.chunked_array([pa.array(ints).slice(2)]), pa.chunked_array([], type=pa.float64())):
+                   pa.chunked_array([pa.array(ints).slice(2)]), pa.chunked_array([], type=pa.float64()),
+                   pa.array(values > 1.0).slice(3), pa.chunked_array([pa.array(values > 0.0)] * 2)):
         expected = column.to_numpy() if isinstance(column, pa.ChunkedArray) else column.to_numpy(zero_copy_only=False)
         got = io.column_values(column)
         assert got.dtype == expected.dtype
