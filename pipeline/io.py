@@ -9,6 +9,7 @@ atomic on POSIX within one file system).
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import shutil
@@ -33,10 +34,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success only.
 
     Works for a file or a directory written at the yielded path. On an exception the
-    temporary is removed and ``path`` is left as it was.
+    temporary is removed and ``path`` is left as it was. A temporary that a killed
+    earlier write of the same ``path`` left behind (kill -9 runs no clean-up) is removed
+    first, so that it is not taken for an output.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    remove_staging_leftovers(target.parent, target.name)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
     staged = tmp / target.name
     try:
@@ -46,6 +50,17 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         os.replace(staged, target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def remove_staging_leftovers(folder: str | os.PathLike, name: str | None = None) -> None:
+    """Remove the temporaries of :func:`atomic_path` in ``folder``: those of target
+    ``name``, or of any target when ``name`` is None."""
+    pattern = f".{glob.escape(name) if name is not None else '*'}.*.tmp"
+    for stale in Path(folder).glob(pattern):
+        # tempfile's random part has no dot: ".a.b.XXXX.tmp" is not a temporary of "a"
+        own = name is None or "." not in stale.name[len(name) + 2:-len(".tmp")]
+        if own and stale.is_dir() and not stale.is_symlink():
+            shutil.rmtree(stale, ignore_errors=True)
 
 
 def write_text(path: str | os.PathLike, text: str) -> None:

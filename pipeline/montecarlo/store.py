@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import zipfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -188,8 +189,9 @@ def write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> None
 
 
 def prepare(out: Path, plan: dict[str, Any]) -> None:
-    """Keep finished parts computed from the same plan; clear anything else. Removes the
-    manifest, which only the end of a run writes."""
+    """Keep finished parts computed from the same plan; clear anything else, the
+    temporaries of writes that a kill interrupted included. Removes the manifest, which
+    only the end of a run writes."""
     plan_path = out / "results" / "_plan.json"
     existing = None
     if plan_path.exists():
@@ -202,9 +204,13 @@ def prepare(out: Path, plan: dict[str, Any]) -> None:
             folder = out / sub
             if folder.exists():
                 for item in folder.iterdir():
-                    if item.is_file():
+                    if item.is_dir() and not item.is_symlink():
+                        shutil.rmtree(item)
+                    else:
                         item.unlink()
         io.write_json(plan_path, plan)
+    for sub in ("results", "bands"):
+        io.remove_staging_leftovers(out / sub)
     manifest = out / "results" / "_manifest.json"
     if manifest.exists():
         manifest.unlink()

@@ -196,6 +196,7 @@ def test_interrupted_simulation_resumes_through_dvc_to_the_same_results(repo):
     after = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
     pd.testing.assert_frame_equal(after, before, check_exact=True)
     assert len(list((out / "results").glob("part-*.parquet"))) == 2048 // 25 + 1
+    assert not list(out.rglob(".*.tmp")), "a killed write's temporary outlived the resumed run"
     assert "up to date" in _dvc(repo, "status").stdout
 
 
@@ -212,7 +213,8 @@ def test_a_clean_clone_reproduces_the_committed_lock(repo, tmp_path):
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "-q", str(repo), str(clone)], check=True, capture_output=True)
     _dvc(clone, "repro")
-    assert _git_out(clone, "status", "--porcelain") == "", "dvc repro changed tracked files"
+    status = _git_out(clone, "status", "--porcelain")
+    assert status == "", f"dvc repro changed tracked files:\n{status}{_git_out(clone, 'diff')}"
     assert "up to date" in _dvc(clone, "status").stdout
     assert (clone / "outputs" / NAME / f"{NAME}.rrd").exists()
 

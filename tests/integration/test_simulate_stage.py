@@ -215,8 +215,8 @@ def test_killed_run_resumes_to_the_same_dataset(sampled, tmp_path):
     assert main(["simulate", "--out", str(out), "--params", params]) == 0
     pd.testing.assert_frame_equal(_results(out), _results(reference), check_exact=True)
     _same_bands(_bands(out), _bands(reference))
-    assert sorted(p.name for p in (out / "results").glob("part-*")) == \
-        sorted(p.name for p in (reference / "results").glob("part-*"))
+    # file for file, hidden ones included: what DVC hashes
+    assert _outputs(out) == _outputs(reference)
 
 
 def test_the_simulate_stage_loads_no_pandas(sampled, tmp_path):
@@ -288,6 +288,51 @@ def test_copied_or_touched_cases_file_resumes(sampled, tmp_path, capsys):
         if name != "part-00003.parquet":
             assert (out / "results" / name).stat().st_mtime_ns == mtime, f"{name} was rewritten"
     assert _outputs(out) == before
+
+
+_DIE_IN_A_WRITE = """
+import os, sys
+import pyarrow.parquet as pq
+from pipeline.cli import main
+from pipeline.montecarlo import store
+module, name, n = {module!r}, {name!r}, {n}
+target = pq if module == "pq" else store
+real, calls = getattr(target, name), [0]
+def dying(*args, **kwargs):
+    real(*args, **kwargs)  # the file is whole in its temporary, not yet renamed
+    calls[0] += 1
+    if calls[0] == n:
+        os._exit(137)  # as kill -9: no clean-up runs
+setattr(target, name, dying)
+sys.exit(main(["simulate", "--out", {out!r}, "--params", {params!r}]))
+"""
+
+
+@pytest.mark.parametrize("module, name, n, what", [
+    ("pq", "write_table", 3, "the third results part"),
+    ("store", "write_npz", 5, "the fifth bands part"),
+    ("pq", "write_table", 8, "histories.parquet, after every part"),
+])
+def test_a_run_killed_in_the_middle_of_a_write_resumes_to_the_same_files(sampled, tmp_path, module,
+                                                                        name, n, what):
+    """A kill between writing an output's temporary and renaming it leaves the temporary
+    (hidden, beside the output); the resumed run clears it, so that the folders are the
+    ones a whole run writes, file for file (DVC hashes every file of results/ and bands/)."""
+    params = _params(tmp_path)  # 7 chunks of 100: 7 results parts, then histories.parquet
+    reference = _copy_cases(sampled, tmp_path / "whole")
+    assert main(["simulate", "--out", str(reference), "--params", params]) == 0
+
+    out = _copy_cases(sampled, tmp_path / "killed")
+    script = _DIE_IN_A_WRITE.format(module=module, name=name, n=n, out=str(out), params=params)
+    run = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 137, run.stderr
+    hidden = [p for p in out.rglob(".*.tmp")]
+    assert hidden, f"a kill while writing {what} leaves its temporary"
+
+    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    assert _outputs(out) == _outputs(reference)
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == \
+        sorted(p.relative_to(reference) for p in reference.rglob("*"))
 
 
 def test_interrupted_run_says_so_in_one_line_and_resumes(sampled, tmp_path):
