@@ -2,8 +2,9 @@
 
 Each experiment that ``dvc repro`` records (params.yaml ``experiments``) gets a synthetic
 output folder built by the envelope stage's own code (tests/fixtures_envelope.py), its
-recording, and the viewer's opening screenshot (``xvfb-run -a rerun FILE.rrd
---screenshot-to PNG``, software Vulkan). A blank, empty or error screen fails: every plot
+recording, and the viewer's opening screenshot (``xvfb-run -a rerun --new FILE.rrd
+--screenshot-to PNG``, software Vulkan; ``--new``: a viewer of its own, even when another
+one is open on the default port, which would be handed the file instead). A blank, empty or error screen fails: every plot
 of the open tab must hold the red lines that the recording draws there (the P99.865 band
 and the highest-load history) and the canopy view its orange cap; an empty recording's
 screenshot, taken the same way, has none of them.
@@ -51,7 +52,7 @@ def _screenshot(rrd: Path, png: Path) -> np.ndarray:
     from PIL import Image
 
     proc = subprocess.run(
-        ["xvfb-run", "-a", RERUN, str(rrd), "--screenshot-to", str(png), "--window-size", "1600x1000"],
+        ["xvfb-run", "-a", RERUN, "--new", str(rrd), "--screenshot-to", str(png), "--window-size", "1600x1000"],
         capture_output=True, text=True, timeout=240, check=False,
     )
     assert proc.returncode == 0 and png.is_file(), proc.stderr[-2000:]
