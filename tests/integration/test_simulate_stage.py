@@ -308,13 +308,13 @@ sys.exit(main(["simulate", "--out", {out!r}, "--params", {params!r}]))
 """
 
 
-@pytest.mark.parametrize("module, name, n, what", [
-    ("pq", "write_table", 3, "the third results part"),
-    ("store", "write_npz", 5, "the fifth bands part"),
-    ("pq", "write_table", 8, "histories.parquet, after every part"),
+@pytest.mark.parametrize("module, name, n, folder, what", [
+    ("pq", "write_table", 3, "results", ".part-*.parquet.*.tmp"),  # the third results part
+    ("store", "write_npz", 5, "bands", ".part-*.npz.*.tmp"),        # the fifth bands part
+    ("pq", "write_table", 8, ".", ".histories.parquet.*.tmp"),      # after the 7 parts
 ])
 def test_a_run_killed_in_the_middle_of_a_write_resumes_to_the_same_files(sampled, tmp_path, module,
-                                                                        name, n, what):
+                                                                        name, n, folder, what):
     """A kill between writing an output's temporary and renaming it leaves the temporary
     (hidden, beside the output); the resumed run clears it, so that the folders are the
     ones a whole run writes, file for file (DVC hashes every file of results/ and bands/)."""
@@ -326,8 +326,7 @@ def test_a_run_killed_in_the_middle_of_a_write_resumes_to_the_same_files(sampled
     script = _DIE_IN_A_WRITE.format(module=module, name=name, n=n, out=str(out), params=params)
     run = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True)
     assert run.returncode == 137, run.stderr
-    hidden = [p for p in out.rglob(".*.tmp")]
-    assert hidden, f"a kill while writing {what} leaves its temporary"
+    assert list((out / folder).glob(what)), f"the kill leaves the temporary {folder}/{what}"
 
     assert main(["simulate", "--out", str(out), "--params", params]) == 0
     assert _outputs(out) == _outputs(reference)
