@@ -43,3 +43,27 @@ _CAUSES = {errno_codes.ENOSPC: "no space left on the device",
 
 #: Exit status of a stage stopped by Ctrl-C (128 + SIGINT), as a shell reports it.
 INTERRUPTED_EXIT_CODE = 130
+
+
+def require_upstream(path: str | os.PathLike | None, stage: str, needed_for: str = "") -> Path:
+    """The one policy for an input that another stage writes: the path if the file is
+    there, else a one-line refusal naming the file and the stage that writes it.
+
+    Parameters
+    ----------
+    path : the file; None when none was given.
+    stage : the stage that writes it (``"compare"``, ``"calibrate"``, ...).
+    needed_for : what needs it (the experiment and its field, a stage), in the message.
+
+    Raises
+    ------
+    InputError
+        ``"<path>: not found (written by the <stage> stage; needed for <needed_for>)"``.
+    """
+    why = f"; needed for {needed_for}" if needed_for else ""
+    if path is None:
+        raise InputError(f"no file given (the one written by the {stage} stage{why})")
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: not found (written by the {stage} stage{why})")
+    return p

@@ -38,13 +38,17 @@ def load_params(path: str | Path, section: str, required: Iterable[str] = (),
 def settings_from_params(cls: type, params: dict[str, Any], section: str, origin: str = "params") -> Any:
     """An instance of the dataclass ``cls`` from a params section, each value coerced to
     its field's annotated type (str, int, float, ``float | None``, ``tuple[float, ...]``,
-    ``tuple[float, float]``); an unknown key or a value of the wrong kind raises
+    ``tuple[float, float]``); an unknown key, a value of the wrong kind or a missing key
+    of a field without a default (a setting whose one home is the params file) raises
     InputError naming ``origin: section.key``. Range checks stay with the caller."""
     hints = typing.get_type_hints(cls)
     known = [f.name for f in dataclasses.fields(cls)]
     unknown = sorted(set(params) - set(known))
     if unknown:
         raise InputError(f"{origin}: {section}.{unknown[0]}: unknown key; known: {', '.join(sorted(known))}")
+    missing = [name for name in required_settings(cls) if name not in params]
+    if missing:
+        raise InputError(f"{origin}: {section}.{missing[0]}: required parameter missing")
     values: dict[str, Any] = {}
     for key, value in params.items():
         try:
@@ -52,6 +56,13 @@ def settings_from_params(cls: type, params: dict[str, Any], section: str, origin
         except (TypeError, ValueError):
             raise InputError(f"{origin}: {section}.{key}: bad value {value!r}") from None
     return cls(**values)
+
+
+def required_settings(cls: type) -> tuple[str, ...]:
+    """The fields of the settings dataclass ``cls`` without a default: those the params
+    file must give (their one home)."""
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
 
 
 def _coerce(value: Any, hint: Any) -> Any:

@@ -391,8 +391,8 @@ def residual_statistics(predictions: pd.DataFrame, basis_type: str = "disk_gap_b
     return out
 
 
-def model_form_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: int = 0) -> float:
-    """Multiplicative model-form uncertainty factor F = exp(|mean| + k_sigma std).
+def symmetric_band_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: int = 0) -> float:
+    """The symmetric band factor F = exp(|mean| + k_sigma std) of the residuals.
 
     With residuals r = log(predicted / measured) ~ N(mu, sigma^2), the band
     [prediction / F, prediction F] holds the measurement with probability at least
@@ -420,13 +420,17 @@ def model_form_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: 
     return float(math.exp(abs(s["mean_log_ratio"]) + k_sigma * s["std_log_ratio"]))
 
 
-def model_form_factors(
+def symmetric_band_factors(
     predictions: pd.DataFrame,
     basis_type: str = "disk_gap_band",
     k_sigma: float = 2.0,
     k_t_split: float = 10.0,
 ) -> dict[str, float]:
-    """:func:`model_form_factor` of the ``basis_type`` rows, for t_i* and f_x0.
+    """:func:`symmetric_band_factor` of the ``basis_type`` rows, for t_i* and f_x0.
+
+    A band of the compare stage (``comparison.json`` ``symmetric_band_factor``): not the
+    per-case force factor of the Monte Carlo (the results' ``model_form_factor``, drawn
+    from each type's evidence in ``model_form.json``).
 
     ``t_inflation`` uses the subsonic C_D (the paper's Figs. 4-5) and ``fx_max`` C_D(Mach)
     (Fig. 6, the Monte Carlo's rule), each with the C_R / C_D fitted under that rule; the
@@ -443,7 +447,7 @@ def model_form_factors(
     out: dict[str, float] = {"k_sigma": float(k_sigma)}
 
     def factor(quantity: str, choice: str, rows: np.ndarray | slice = slice(None)) -> float:
-        return model_form_factor(basis[f"log_ratio_{quantity}_{choice}"].to_numpy(float)[rows], k_sigma,
+        return symmetric_band_factor(basis[f"log_ratio_{quantity}_{choice}"].to_numpy(float)[rows], k_sigma,
                                  int(failed(basis, quantity, choice)[rows].sum()))
 
     out["t_inflation"] = factor("t_inflation", "subsonic_c_d")

@@ -268,7 +268,7 @@ def run_comparison(
 
     predictions = cmp.predict_table(table, calibration, settings)
     statistics = cmp.residual_statistics(predictions, settings.basis_type)
-    factors = cmp.model_form_factors(predictions, settings.basis_type, settings.k_sigma, settings.k_t_split)
+    bands = cmp.symmetric_band_factors(predictions, settings.basis_type, settings.k_sigma, settings.k_t_split)
     points = predictions.rename(columns={"t_inflation_measured": "t_inflation", "fx_max_measured": "fx_max"})
     curves = comparison_curves(table, points, calibration, settings)
     # Figures are drawn before anything is written (matplotlib is loaded by now).
@@ -287,7 +287,7 @@ def run_comparison(
                                    for choice, rule in cmp.CHOICE_RULES.items()},
         **statistics,
         "k_t_regimes": residual_statistics_by_k_t_regime(predictions, settings.k_t_split),
-        "model_form_factor": factors,
+        "symmetric_band_factor": bands,
         "fig5_points_above_dgb_curve": curves.n_above,
         "fig5_points_other_types": curves.n_other,
         "fig6_points_bracketed": curves.n_bracketed,
@@ -329,8 +329,9 @@ def run_comparison(
     return (
         f"compare: {metrics['n_predicted']} of {metrics['n_rows']} rows predicted; "
         f"{settings.basis_type} t_i* log ratio mean {dgb.get('mean_log_ratio', float('nan')):+.3f} "
-        f"std {dgb.get('std_log_ratio', float('nan')):.3f}; model-form factors "
-        f"t_i* {factors['t_inflation']:.3f}, f_x0 {factors['fx_max']:.3f}; {len(failures)} failure(s); "
+        f"std {dgb.get('std_log_ratio', float('nan')):.3f}; {settings.basis_type} symmetric band "
+        f"exp(|m| + {settings.k_sigma:g} s) t_i* {bands['t_inflation']:.3f}, f_x0 {bands['fx_max']:.3f} "
+        f"(not a design load's factor: those are per type, {model_form_path}); {len(failures)} failure(s); "
         f"design load available for {', '.join(k for k, v in model_form['types'].items() if v['design_load_available']) or 'no type'}"
         f" -> {out_dir}, {metrics_path}, {model_form_path}"
     )

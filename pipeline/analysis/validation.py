@@ -83,9 +83,9 @@ from pipeline.experiments.loading import read_yaml
 from pipeline.experiments.model_form import SCHEMES, read_model_form
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import validate_experiment
-from pipeline.model.inputs import MODES, PAPER_B_R, PAPER_B_X, PAPER_R0
+from pipeline.model.inputs import PAPER_B_R, PAPER_B_X, PAPER_R0
 from pipeline.montecarlo.evaluate import simulate_cases
-from pipeline.montecarlo.simulate import SimulationSettings
+from pipeline.montecarlo.simulate import SimulationSettings, simulation_settings
 from pipeline.params import load_params, settings_from_params
 from pipeline.physics.atmosphere import atmosphere
 from pipeline.physics.conditions import case_drag_coefficient, froude_number
@@ -133,26 +133,6 @@ class ValidationSettings:
         if settings.seed < 0:
             raise InputError(f"{origin}: validation.seed: expected an integer >= 0, got {settings.seed}")
         return settings
-
-
-@dataclasses.dataclass(frozen=True)
-class ModelRun:
-    """The model's mode and held phase, the Monte Carlo's own (params.yaml ``simulate``)."""
-
-    mode: str
-    post_inflation: float
-
-    @classmethod
-    def from_params(cls, params_path: str | os.PathLike) -> ModelRun:
-        """``simulate.mode`` and ``simulate.post_inflation`` of the params file, checked."""
-        simulate = settings_from_params(SimulationSettings, load_params(params_path, "simulate"), "simulate",
-                                        str(params_path))
-        if simulate.mode not in MODES:
-            raise InputError(f"{params_path}: simulate.mode: expected one of {', '.join(MODES)}, got {simulate.mode!r}")
-        if not (simulate.post_inflation >= 0.0 and math.isfinite(simulate.post_inflation)):
-            raise InputError(f"{params_path}: simulate.post_inflation: expected a number >= 0, "
-                             f"got {simulate.post_inflation!r}")
-        return cls(simulate.mode, float(simulate.post_inflation))
 
 
 def _measured(record: Mapping[str, Any], column: str) -> float:
@@ -332,7 +312,7 @@ def nominal_case(test: Mapping[str, Any], experiment: Experiment) -> pd.DataFram
     return pd.DataFrame([row])
 
 
-def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: ModelRun) -> dict[str, Any]:
+def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: SimulationSettings) -> dict[str, Any]:
     """The nominal prediction of one test [N, s]; NaN where the model does not inflate."""
     nominal = simulate_cases(nominal_case(test, experiment), mode=run.mode, post_inflation=run.post_inflation)
     status = str(nominal["status"].iloc[0])
@@ -342,7 +322,7 @@ def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: ModelR
             "nominal_status": status}
 
 
-def predict_monte_carlo(test: Mapping[str, Any], experiment: Experiment, run: ModelRun) -> dict[str, Any]:
+def predict_monte_carlo(test: Mapping[str, Any], experiment: Experiment, run: SimulationSettings) -> dict[str, Any]:
     """The P50 and P99.865 of one test's Monte Carlo [N] and the P0.135, P50 and P99.865
     of its inflation time [s], over the inflated cases."""
     results = simulate_cases(cases_at(experiment, test), mode=run.mode, post_inflation=run.post_inflation)
@@ -380,7 +360,7 @@ def evidence_reason(document: Mapping[str, Any], path: str | os.PathLike, kind: 
 
 
 def predict_test(test: Mapping[str, Any], base_path: Path, base: Mapping[str, Any], settings: ValidationSettings,
-                 paths: Mapping[str, str | os.PathLike], document: Mapping[str, Any], run: ModelRun
+                 paths: Mapping[str, str | os.PathLike], document: Mapping[str, Any], run: SimulationSettings
                  ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """One test's rows, one per scheme (its nominal prediction on each), and the model
     forms used (scheme -> the experiment record's ``model_form``)."""
@@ -424,7 +404,8 @@ def run_validation(
     comparison_path : ``metrics/comparison.json`` (the calibrating tests' ranges).
     model_form_path : ``metrics/model_form.json`` (each type's evidence and schemes).
     params_path : params.yaml: ``validation`` (:class:`ValidationSettings`) and
-        ``simulate`` (the model's mode and held phase, :class:`ModelRun`).
+        ``simulate`` (the model's mode and held phase: the Monte Carlo's own,
+        :func:`pipeline.montecarlo.simulate.simulation_settings`).
     experiments_dir : the folder of the experiment files (the base experiment's).
     out_dir : the output folder.
     metrics_path : the metrics JSON.
@@ -435,7 +416,7 @@ def run_validation(
     """
     origin = str(params_path)
     settings = ValidationSettings.from_params(load_params(params_path, "validation"), origin)
-    run = ModelRun.from_params(params_path)
+    run = simulation_settings(params_path)
     base_path, base = read_base(experiments_dir, settings.base_experiment, origin)
     document = read_model_form(model_form_path, "the validate stage: each test's model form")
     tests = validation_tests(read_table(table_path), str(table_path))

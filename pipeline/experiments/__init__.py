@@ -17,12 +17,9 @@
   Gaussian copula, case tables in bounded-memory blocks.
 """
 
-from pipeline.experiments.calibration import DEFAULT_CALIBRATION_PATH
 from pipeline.experiments.distributions import Distribution, parse_distribution
 from pipeline.experiments.fields import SAMPLING_METHODS
 from pipeline.experiments.loading import load_experiment
-from pipeline.experiments.domain import DEFAULT_COMPARISON_PATH
-from pipeline.experiments.model_form import DEFAULT_MODEL_FORM_PATH
 from pipeline.experiments.sampling import (
     BLOCK_SIZE,
     build_cases,
@@ -38,9 +35,6 @@ from pipeline.experiments.validation import check_case_count, validate_experimen
 
 __all__ = [
     "BLOCK_SIZE",
-    "DEFAULT_CALIBRATION_PATH",
-    "DEFAULT_COMPARISON_PATH",
-    "DEFAULT_MODEL_FORM_PATH",
     "SAMPLING_METHODS",
     "Distribution",
     "Experiment",

@@ -26,13 +26,12 @@ import dataclasses
 import logging
 import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from scipy import special
 
 from pipeline.contracts.calibration import Calibration
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.experiments.distributions import Distribution, parse_distribution
 from pipeline.experiments.fields import CALIBRATION, PAPER
 from pipeline.experiments.schema import Experiment
@@ -40,8 +39,6 @@ from pipeline.model.inputs import PAPER_C_R_OVER_C_D
 
 logger = logging.getLogger("pipeline.experiments")
 
-#: Where the calibration stage writes its fit.
-DEFAULT_CALIBRATION_PATH = os.path.join("metrics", "calibration.json")
 #: The C_D rule the paper's C_R / C_D was fitted under: one subsonic C_D for every case [1].
 PAPER_C_D_RULE = "subsonic"
 
@@ -119,10 +116,8 @@ def resolve_calibration(experiment: Experiment, calibration_path: str | os.PathL
             notes.append(f"c_r_over_c_d: paper ({PAPER_C_R_OVER_C_D}) was fitted under the subsonic C_D; this "
                          f"experiment applies the {rule} rule")
     else:
-        if calibration_path is None or not Path(calibration_path).is_file():
-            name = "no calibration file given" if calibration_path is None else f"{calibration_path}: not found"
-            raise InputError(f"{name} (written by the calibrate stage; needed for {experiment.source}: {path_key}: "
-                             f"calibration; give a number, or 'paper' for the paper's {PAPER_C_R_OVER_C_D})")
+        require_upstream(calibration_path, "calibrate", f"{experiment.source}: {path_key}: calibration; give a "
+                                                        f"number, or 'paper' for the paper's {PAPER_C_R_OVER_C_D}")
         key = calibration_key(rule)
         calibration = Calibration.from_json(calibration_path)
         kind = experiment.parachute_type

@@ -15,8 +15,10 @@ checked too: beyond it the table's end value of C_D is held (clamped), which no 
 support, so a case there is flagged with ``mach_beyond_drag_table``.
 
 Each case gets ``outside_data_range`` (bool) and ``outside_data_inputs`` (text: the inputs
-outside, comma-separated; empty inside). Without the comparison file, or without test rows
-of the type, every case is flagged and the text says why: nothing shows it inside the data.
+outside, comma-separated; empty inside). Without test rows of the type, or when the caller
+gives no comparison file (None: a library use that does not check the cases), every case is
+flagged and the text says why: nothing shows it inside the data. A comparison file given
+but absent is refused, naming the compare stage (:func:`pipeline.errors.require_upstream`).
 """
 
 from __future__ import annotations
@@ -25,12 +27,12 @@ import dataclasses
 import logging
 import os
 from collections.abc import Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pipeline.coefficients import mach_range
+from pipeline.errors import InputError, require_upstream
 from pipeline.experiments.schema import Experiment
 from pipeline.io import read_json_object
 
@@ -39,9 +41,6 @@ if TYPE_CHECKING:  # pandas is imported by the function on DataFrames, when it r
 
 logger = logging.getLogger("pipeline.experiments")
 
-#: Where the compare stage writes its metrics, the test data's ranges among them (named
-#: in records; the stages pass the path they read).
-DEFAULT_COMPARISON_PATH = os.path.join("metrics", "comparison.json")
 #: The columns the flags add to a case, with their units (text: "").
 DOMAIN_COLUMNS: dict[str, str] = {"outside_data_range": "1", "outside_data_inputs": ""}
 #: The ranges of this block of comparison.json's ``data_domain`` are checked: the
@@ -70,14 +69,15 @@ def resolve_data_domain(experiment: Experiment, comparison_path: str | os.PathLi
     kind = experiment.parachute_type
     record: dict[str, Any] = {"source": None if comparison_path is None else str(comparison_path),
                               "parachute_type": kind, "found": False, "ranges": {}}
-    path = None if comparison_path is None else Path(comparison_path)
-    domain = None
-    if path is not None and path.is_file():
-        domain = read_json_object(path).get("data_domain")
-    if not isinstance(domain, Mapping):
-        record["reason"] = (f"no test-data ranges: {path} has no data_domain (run the compare stage)" if path and
-                            path.is_file() else f"no test-data ranges: comparison file {path} not found")
+    if comparison_path is None:
+        domain = None
+        record["reason"] = "no test-data ranges: no comparison file given (the cases were not checked)"
     else:
+        path = require_upstream(comparison_path, "compare", f"{experiment.source}: the test-data ranges")
+        domain = read_json_object(path).get("data_domain")
+        if not isinstance(domain, Mapping):
+            raise InputError(f"{path}: data_domain: missing (expected the test-data ranges of the compare stage)")
+    if domain is not None:
         block = domain.get("all_types") if kind is None else (domain.get("types") or {}).get(kind)
         if not isinstance(block, Mapping) or not isinstance(block.get(COVERED), Mapping) \
                 or not block[COVERED].get("n_rows"):
@@ -92,7 +92,8 @@ def resolve_data_domain(experiment: Experiment, comparison_path: str | os.PathLi
     notes = tuple(experiment.notes)
     if "reason" in record:
         note = f"every case is flagged outside the test data: {record['reason']}"
-        logger.warning("%s: %s", experiment.source, note)
+        # a caller that gives no file chose not to check; a type without tests is news
+        (logger.info if comparison_path is None else logger.warning)("%s: %s", experiment.source, note)
         notes = (*notes, note)
     return dataclasses.replace(experiment, data_domain=record, notes=notes)
 

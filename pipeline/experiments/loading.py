@@ -11,9 +11,6 @@ from typing import Any
 import yaml
 
 from pipeline.errors import InputError
-from pipeline.experiments.calibration import DEFAULT_CALIBRATION_PATH
-from pipeline.experiments.domain import DEFAULT_COMPARISON_PATH
-from pipeline.experiments.model_form import DEFAULT_MODEL_FORM_PATH
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import validate_experiment
 
@@ -67,21 +64,24 @@ def read_yaml(path: str | os.PathLike) -> Any:
 
 def load_experiment(
     path: str | os.PathLike,
-    calibration_path: str | os.PathLike | None = DEFAULT_CALIBRATION_PATH,
-    comparison_path: str | os.PathLike | None = DEFAULT_COMPARISON_PATH,
-    model_form_path: str | os.PathLike | None = DEFAULT_MODEL_FORM_PATH,
+    calibration_path: str | os.PathLike | None = None,
+    comparison_path: str | os.PathLike | None = None,
+    model_form_path: str | os.PathLike | None = None,
 ) -> Experiment:
     """Read, validate and resolve an experiment file.
 
     Parameters
     ----------
     path : the experiment YAML.
-    calibration_path : the calibration JSON used for ``c_r_over_c_d: calibration`` (a
-        missing one is refused where it is needed).
+    calibration_path : the calibration JSON used for ``c_r_over_c_d: calibration``.
     comparison_path : the compare stage's metrics JSON: the test data's input ranges
-        (every case flagged outside them when missing).
+        (None: not checked, every case flagged with that reason).
     model_form_path : the compare stage's per-type evidence (``model_form.json``), read
-        for a ``model_form`` section (refused when missing).
+        for a ``model_form`` section.
+
+    Every path is the caller's (the stages know where metrics/ is); a file that is needed
+    and absent, or None where one is needed, is refused in one line naming the stage
+    that writes it (:func:`pipeline.errors.require_upstream`).
 
     Returns
     -------

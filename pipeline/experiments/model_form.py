@@ -65,7 +65,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.experiments.calibration import drop_constant_correlations, experiment_c_d_rule, ratio_dispersion
 from pipeline.experiments.distributions import Distribution, parse_distribution
 from pipeline.experiments.fields import CALIBRATION, field_error, field_spec
@@ -75,9 +75,6 @@ from pipeline.io import read_json_object
 
 logger = logging.getLogger("pipeline.experiments")
 
-#: Where the compare stage writes the per-type evidence (named in records; the stages pass
-#: the path they read).
-DEFAULT_MODEL_FORM_PATH = os.path.join("metrics", "model_form.json")
 #: Keys of the ``model_form`` section.
 MODEL_FORM_KEYS: tuple[str, ...] = ("scheme", "parachute_type", "credit_favourable_bias", "source")
 SCHEMES: tuple[str, ...] = ("reconstruction", "residual_factor")
@@ -108,7 +105,7 @@ class ModelFormSettings:
     parachute_type: str
     scheme: str = DEFAULT_SCHEME
     credit_favourable_bias: bool = False
-    source: str = DEFAULT_MODEL_FORM_PATH
+    source: str | None = None
 
 
 def parse_model_form_section(raw: Any, source: str, parachute_type: str | None, kind: str) -> ModelFormSettings | None:
@@ -143,18 +140,15 @@ def parse_model_form_section(raw: Any, source: str, parachute_type: str | None, 
         raise field_error(source, "model_form.credit_favourable_bias",
                           "applies to the residual_factor scheme; the reconstruction's location carries the "
                           "compare stage's bias rule")
-    origin = raw.get("source", DEFAULT_MODEL_FORM_PATH)
-    if not isinstance(origin, str) or not origin:
+    origin = raw.get("source")
+    if origin is not None and (not isinstance(origin, str) or not origin):
         raise field_error(source, "model_form.source", f"expected a file name, got {origin!r}")
     return ModelFormSettings(kind_of, scheme, credit, origin)
 
 
 def read_model_form(path: str | os.PathLike, needed_by: str) -> dict[str, Any]:
     """model_form.json as a dict; a missing file is refused naming the stage that writes it."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{p}: not found (written by the compare stage; needed for {needed_by})")
-    return read_json_object(p)
+    return read_json_object(require_upstream(path, "compare", needed_by))
 
 
 def type_evidence(document: Mapping[str, Any], path: str | os.PathLike, parachute_type: str) -> Mapping[str, Any]:
@@ -280,7 +274,7 @@ def _record_base(settings: ModelFormSettings, path: str | os.PathLike, rule: str
     reason = None if available else str(evidence.get("reason") or
                                         f"insufficient test evidence for {settings.parachute_type}")
     return {"applied": available, "scheme": settings.scheme, "parachute_type": settings.parachute_type,
-            "design_load_available": available, "design_load_reason": reason, "source": settings.source,
+            "design_load_available": available, "design_load_reason": reason, "source": settings.source or str(path),
             "read_from": str(path), "c_d_rule": rule, "mode": document.get("mode"),
             "credit_favourable_bias": settings.credit_favourable_bias,
             "evidence": {k: evidence.get(k) for k in ("n_tests", "n_force", "n_time")}}
@@ -319,10 +313,8 @@ def resolve_model_form(experiment: Experiment, settings: ModelFormSettings | Non
     if settings is None:
         return dataclasses.replace(experiment, model_form={
             "applied": False, "reason": "the experiment has no model_form section: the loads are the model's alone"})
-    if model_form_path is None:
-        raise field_error(experiment.source, "model_form", "needs the model-form file (--model-form)")
+    document = read_model_form(model_form_path, f"{experiment.source}: model_form (--model-form)")
     path = Path(model_form_path)
-    document = read_model_form(path, f"{experiment.source}: model_form")
     kind = settings.parachute_type
     evidence = type_evidence(document, path, kind)
     rule = experiment_c_d_rule(experiment)

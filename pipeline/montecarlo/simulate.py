@@ -43,18 +43,15 @@ from pipeline.contracts.experiment import read_experiment_record
 from pipeline.contracts.parts import parquet_record
 from pipeline.contracts.plan import cases_entry
 from pipeline.errors import INTERRUPTED_EXIT_CODE, InputError
-from pipeline.model.inputs import DEFAULT_POST_INFLATION, MODES
+from pipeline.model.inputs import MODES
 from pipeline.montecarlo import store
-from pipeline.montecarlo.bands import (
-    BAND_PART_FIELDS,
-    DEFAULT_RELATIVE_ACCURACY,
-    band_grids_from_pilot,
-)
+from pipeline.montecarlo.bands import BAND_PART_FIELDS, band_grids_from_pilot
 from pipeline.montecarlo.engines import Progress, run_dask, run_local
 from pipeline.montecarlo.histories import read_chunk_summary, select_histories
 from pipeline.params import load_params, settings_from_params
 
-__all__ = ["SimulationInterrupted", "SimulationSettings", "simulate", "simulate_stage_settings"]
+__all__ = ["SimulationInterrupted", "SimulationSettings", "simulate", "simulate_stage_settings",
+           "simulation_settings"]
 
 
 class SimulationInterrupted(Exception):
@@ -87,19 +84,50 @@ class SimulationSettings:
     n_random : histories kept for a random sample of inflated cases.
     history_points : grid points (uniform in t / t_i) of each kept history.
     seed : seed of the random sample (the experiment's).
+
+    Every field but ``seed`` has its one home in the ``simulate`` section of params.yaml
+    (no default here: :func:`simulation_settings` refuses a missing key); validate and
+    sobol take the mode and the held phase from there too.
     """
 
-    chunk_size: int = 65_536
-    mode: str = "continued"
-    post_inflation: float = DEFAULT_POST_INFLATION
-    band_points: int = 201
-    band_points_normalized: int = 101
-    band_bins: int = 2000
-    band_relative_accuracy: float = DEFAULT_RELATIVE_ACCURACY
-    n_highest: int = 10
-    n_random: int = 40
-    history_points: int = 201
+    chunk_size: int
+    mode: str
+    post_inflation: float
+    band_points: int
+    band_points_normalized: int
+    band_bins: int
+    band_relative_accuracy: float
+    n_highest: int
+    n_random: int
+    history_points: int
     seed: int = 0
+
+
+def simulation_settings(params_path: str | os.PathLike,
+                        params: dict[str, Any] | None = None) -> SimulationSettings:
+    """The ``simulate`` section of the params file as settings, checked: the one reading of
+    it for every stage that runs the Monte Carlo's model (simulate, validate, sobol).
+
+    Parameters
+    ----------
+    params_path : the params file (named in messages).
+    params : its ``simulate`` section, when already read.
+
+    Raises
+    ------
+    InputError
+        One line naming ``params_path: simulate.KEY``: a missing, unknown or bad key, a
+        mode not in :data:`pipeline.model.inputs.MODES`, a negative held phase.
+    """
+    params = load_params(params_path, "simulate") if params is None else params
+    settings = settings_from_params(SimulationSettings, params, "simulate", str(params_path))
+    if settings.mode not in MODES:
+        raise InputError(f"{params_path}: simulate.mode: expected one of {', '.join(MODES)}, "
+                         f"got {settings.mode!r}")
+    if not (settings.post_inflation >= 0.0 and math.isfinite(settings.post_inflation)):
+        raise InputError(f"{params_path}: simulate.post_inflation: expected a number >= 0, "
+                         f"got {settings.post_inflation!r}")
+    return settings
 
 
 def simulate_stage_settings(params_path: str | os.PathLike, out_dir: str | os.PathLike,
@@ -115,13 +143,7 @@ def simulate_stage_settings(params_path: str | os.PathLike, out_dir: str | os.Pa
     """
     store.check_cases_file(Path(out_dir) / "cases.parquet")
     params = load_params(params_path, "simulate")
-    settings = settings_from_params(SimulationSettings, params, "simulate", str(params_path))
-    if settings.mode not in MODES:
-        raise InputError(f"{params_path}: simulate.mode: expected one of {', '.join(MODES)}, "
-                         f"got {settings.mode!r}")
-    if not (settings.post_inflation >= 0.0 and math.isfinite(settings.post_inflation)):
-        raise InputError(f"{params_path}: simulate.post_inflation: expected a number >= 0, "
-                         f"got {settings.post_inflation!r}")
+    settings = simulation_settings(params_path, params)
     if chunk_size is not None:
         settings = replace(settings, chunk_size=chunk_size)
     if seed is not None:

@@ -43,6 +43,7 @@ from pipeline.experiments import Experiment, load_experiment
 from pipeline.experiments.sampling import cases_from_uniforms
 from pipeline.model.inputs import DEFAULT_POST_INFLATION, MONTE_CARLO_MODE
 from pipeline.montecarlo.evaluate import simulate_cases
+from pipeline.montecarlo.simulate import simulation_settings
 from pipeline.params import load_params
 
 OUTPUTS = (("peak_force_N", "fx_max"), ("inflation_time_s", "t_inflation"))
@@ -152,7 +153,9 @@ def sobol_to_file(experiment_path: str | os.PathLike, out_path: str | os.PathLik
         (params.yaml ``simulate``).
     log : where the summary line goes (the three largest total indices of the load).
     """
-    experiment = load_experiment(experiment_path, calibration_path=calibration_path, model_form_path=model_form_path)
+    # no comparison file: the cases' flags outside the test data do not enter the indices
+    experiment = load_experiment(experiment_path, calibration_path=calibration_path, comparison_path=None,
+                                 model_form_path=model_form_path)
     result = experiment_sobol(experiment, n_base, seed, mode=mode, post_inflation=post_inflation)
     result["mode"] = mode
     io.write_json(out_path, result)
@@ -171,8 +174,7 @@ def sobol_from_params(experiment_path: str | os.PathLike, out_path: str | os.Pat
     optional ``seed``) and the Monte Carlo's ``simulate.mode`` and ``post_inflation``, so
     that the indices describe the load the Monte Carlo computes."""
     params = load_params(params_path, "sobol", required=("n_base",))
-    simulate = load_params(params_path, "simulate", missing_ok=True)
+    simulate = simulation_settings(params_path)
     return sobol_to_file(experiment_path, out_path, int(params["n_base"]), params.get("seed"),
                          calibration_path=calibration_path, model_form_path=model_form_path,
-                         mode=str(simulate.get("mode", MONTE_CARLO_MODE)),
-                         post_inflation=float(simulate.get("post_inflation", DEFAULT_POST_INFLATION)), log=log)
+                         mode=simulate.mode, post_inflation=simulate.post_inflation, log=log)

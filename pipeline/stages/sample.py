@@ -70,12 +70,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # Imported here: the command line loads a stage's library only to run it.
-    from pipeline.experiments import DEFAULT_CALIBRATION_PATH, DEFAULT_COMPARISON_PATH, DEFAULT_MODEL_FORM_PATH
     from pipeline.experiments.sampling import run_sample
+    from pipeline.stages import CALIBRATION_METRICS, COMPARISON_METRICS, MODEL_FORM_METRICS
 
-    calibration = DEFAULT_CALIBRATION_PATH if args.calibration is None else args.calibration
-    comparison = DEFAULT_COMPARISON_PATH if args.comparison is None else args.comparison
-    model_form = DEFAULT_MODEL_FORM_PATH if args.model_form is None else args.model_form
+    calibration = CALIBRATION_METRICS if args.calibration is None else args.calibration
+    comparison = COMPARISON_METRICS if args.comparison is None else args.comparison
+    model_form = MODEL_FORM_METRICS if args.model_form is None else args.model_form
     print(run_sample(args.experiment, args.out, calibration, n=args.n, seed=args.seed,
                      comparison_path=comparison, model_form_path=model_form))
     return 0
