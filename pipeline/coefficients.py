@@ -466,9 +466,36 @@ def case_area_drag_coefficient(
     return _on_case_area(np.asarray(table_c_d, dtype=float), _frame(table).area_ratio, rp_over_d0)
 
 
+def nominal_area_drag_coefficient(
+    table_c_d: float | np.ndarray,
+    table: pd.DataFrame | None = None,
+) -> np.ndarray:
+    """The handbook's C_D0 on the constructed area S_0 from the table's C_D on its own
+    basis S_p = (S_p / S_0) S_0: C_D0 = ``cd_projected`` x S_p / S_0 (:func:`area_ratio`).
+
+    Parameters
+    ----------
+    table_c_d : float or array_like
+        ``cd_projected`` at the case's Mach number [-] (:func:`drag_coefficient`).
+    table : pandas.DataFrame, optional
+        The table ``table_c_d`` comes from; default the shipped table.
+
+    Returns
+    -------
+    numpy.ndarray
+        C_D0 on S_0 [-].
+    """
+    return _nominal(np.asarray(table_c_d, dtype=float), _frame(table).area_ratio)
+
+
+def _nominal(table_c_d: np.ndarray, ratio: float) -> np.ndarray:
+    """C_D0 = table C_D x S_p / S_0: the one area conversion the others build on."""
+    return table_c_d * ratio
+
+
 def _on_case_area(table_c_d: np.ndarray, ratio: float, rp_over_d0) -> np.ndarray:
-    c_d0 = table_c_d * ratio
-    return np.asarray(c_d0 / (4.0 * np.asarray(rp_over_d0, dtype=float) ** 2), dtype=float)
+    """C_D on pi R_p^2 = C_D0 S_0 / (pi R_p^2) = C_D0 / (4 (R_p / D_0)^2)."""
+    return np.asarray(_nominal(table_c_d, ratio) / (4.0 * np.asarray(rp_over_d0, dtype=float) ** 2), dtype=float)
 
 
 def drag_coefficient_uncertainty(

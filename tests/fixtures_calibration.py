@@ -33,11 +33,13 @@ def type_fit(kind: str, c_r_over_c_d: float, **overrides: Any) -> dict[str, Any]
     return fit
 
 
-def calibration_contract(mach_table: Mapping[str, Any] | None = None, **overrides: Any) -> dict[str, Any]:
+def calibration_contract(mach_table: Mapping[str, Any] | None = None, c_r_over_c_d_lsq: float = 0.75,
+                         c_r_over_c_d_lsq_ci95: Any = (0.72, 0.8), **overrides: Any) -> dict[str, Any]:
     """Every key of :class:`pipeline.contracts.calibration.Calibration`, as JSON data;
     ``overrides`` replace top-level keys. Unless ``fits`` is among them, ``fits`` holds
-    the ``subsonic`` fit of the top-level least-squares values and a ``mach_table`` fit
-    (C_R / C_D 0.8 in [0.76, 0.85]) with the keys of ``mach_table`` replaced."""
+    the ``subsonic`` fit ``c_r_over_c_d_lsq`` in ``c_r_over_c_d_lsq_ci95`` and a
+    ``mach_table`` fit (C_R / C_D 0.8 in [0.76, 0.85]) with the keys of ``mach_table``
+    replaced."""
     point = {
         "source": "table1", "row": 8, "k_t": None, "wind_tunnel": True, "k_p": 0.14, "mach": 0.04,
         "t_inflation": 10.0, "t_inflation_model_lsq": 11.0, "log_residual_lsq": 0.095, "log_residual_paper": 0.07,
@@ -45,10 +47,6 @@ def calibration_contract(mach_table: Mapping[str, Any] | None = None, **override
     data = {
         "c_r_over_c_d": 0.8,
         "c_r_over_c_d_ci95": [0.7, 0.9],
-        "c_r_over_c_d_lsq": 0.75,
-        "c_r_over_c_d_lsq_ci95": [0.72, 0.8],
-        "c_r_over_c_d_lsq_bootstrap_ci95": [0.72, 0.78],
-        "log_residual_std": 0.1,
         "n_points": 2,
         "c_d_rule": "subsonic",
         "c_d_subsonic": 1.1,
@@ -63,9 +61,6 @@ def calibration_contract(mach_table: Mapping[str, Any] | None = None, **override
         "parachute_type": "disk_gap_band",
         "level": 0.95,
         "profile_method": "f",
-        "c_r_over_c_d_lsq_lr_ci95": [0.73, 0.79],
-        "c_r_over_c_d_lsq_at_bound": False,
-        "bootstrap": {"n": 200, "seed": 1, "median": 0.75, "std": 0.016},
         "anchor": {"source": "table1", "row": 8, "k_t": None, "wind_tunnel": True, "k_p": 0.14,
                    "t_inflation": 10.0, "log_sigma": 0.1, "dof": 1},
         "paper_c_r_over_c_d": 0.77,
@@ -81,7 +76,7 @@ def calibration_contract(mach_table: Mapping[str, Any] | None = None, **override
     data.update(overrides)
     if "fits" not in overrides:
         data["fits"] = {
-            "subsonic": rule_fit("subsonic", data.get("c_r_over_c_d_lsq"), data.get("c_r_over_c_d_lsq_ci95")),
+            "subsonic": rule_fit("subsonic", c_r_over_c_d_lsq, list(c_r_over_c_d_lsq_ci95)),
             "mach_table": {**rule_fit("mach_table", 0.8, [0.76, 0.85]), **dict(mach_table or {})},
         }
     return data

@@ -359,10 +359,6 @@ def calibrate(table: pd.DataFrame, settings: CalibrationSettings, origin: str = 
     calibration = Calibration(
         c_r_over_c_d=single,
         c_r_over_c_d_ci95=Interval(*single_ci),
-        c_r_over_c_d_lsq=record.c_r_over_c_d,
-        c_r_over_c_d_lsq_ci95=record.c_r_over_c_d_ci95,
-        c_r_over_c_d_lsq_bootstrap_ci95=record.c_r_over_c_d_bootstrap_ci95,
-        log_residual_std=fit.residual_std,
         n_points=int(fit.n),
         c_d_rule="subsonic",
         c_d_subsonic=float(c_d["subsonic"][0]),
@@ -372,9 +368,6 @@ def calibrate(table: pd.DataFrame, settings: CalibrationSettings, origin: str = 
         parachute_type=s.parachute_type,
         level=s.level,
         profile_method=s.profile_method,
-        c_r_over_c_d_lsq_lr_ci95=record.c_r_over_c_d_lr_ci95,
-        c_r_over_c_d_lsq_at_bound=record.at_bound,
-        bootstrap=record.bootstrap,
         anchor=AnchorPoint(s.anchor_source, s.anchor_row, float(k_t[k]), bool(np.isinf(k_t[k])), float(k_p[k]),
                            float(math.exp(y[k])), fit.residual_std, int(fit.n - 1)),
         paper_c_r_over_c_d=PAPER_C_R_OVER_C_D,
@@ -470,12 +463,12 @@ def run_calibration(
     c.to_json(out_path)
     if figure is not None:
         figures.save_png(figure, figure_path)
-    lo, hi = c.c_r_over_c_d_lsq_ci95.lower, c.c_r_over_c_d_lsq_ci95.upper
-    mach = c.fits["mach_table"]
+    sub, mach = c.fits["subsonic"], c.fits["mach_table"]
+    lo, hi = sub.c_r_over_c_d_ci95.lower, sub.c_r_over_c_d_ci95.upper
     return (
         f"calibrate: C_R/C_D = {c.c_r_over_c_d:.4f} (row {settings.anchor_row}), "
-        f"least squares {c.c_r_over_c_d_lsq:.4f} [{lo:.4f}, {hi:.4f}] over "
-        f"{c.n_points} points, s = {c.log_residual_std:.4f} (subsonic C_D); "
+        f"least squares {sub.c_r_over_c_d:.4f} [{lo:.4f}, {hi:.4f}] over "
+        f"{c.n_points} points, s = {sub.log_residual_std:.4f} (subsonic C_D); "
         f"{mach.c_r_over_c_d:.4f} [{mach.c_r_over_c_d_ci95.lower:.4f}, {mach.c_r_over_c_d_ci95.upper:.4f}], "
         f"s = {mach.log_residual_std:.4f} (C_D(Mach)); by type: "
         + ", ".join(f"{k} {v.c_r_over_c_d:.4f} ({v.basis})" for k, v in c.by_type.items())

@@ -257,7 +257,7 @@ def predict_table(
     out["k_p_used"] = k_p_used
     out["mach_used"] = mach_used
     out["k_c"] = k_c_over_k_p * k_p_used
-    out["c_r_over_c_d"] = calibration.c_r_over_c_d_lsq
+    out["c_r_over_c_d"] = calibration.lsq.c_r_over_c_d
     for choice in ALL_CHOICES:
         out[f"c_r_over_c_d_{choice}"] = ratio[choice]
     out["c_r_over_c_d_basis_own_type"] = [fit.basis for fit in own]

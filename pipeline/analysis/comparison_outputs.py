@@ -167,8 +167,8 @@ def comparison_curves(
     calibration : the calibration.
     settings : the compare settings.
     """
-    ratio = calibration.c_r_over_c_d_lsq
-    interval = calibration.c_r_over_c_d_lsq_ci95
+    ratio = calibration.lsq.c_r_over_c_d
+    interval = calibration.lsq.c_r_over_c_d_ci95
     c_d = calibration.c_d_subsonic
     model_inputs = calibration.model_inputs()
     k_c_over_k_p = calibration.k_c_over_k_p
@@ -198,8 +198,8 @@ def comparison_figures(
     # matplotlib is imported only here, so that the command line starts quickly.
     from pipeline.analysis import figures
 
-    ratio = calibration.c_r_over_c_d_lsq
-    lo, hi = calibration.c_r_over_c_d_lsq_ci95.lower, calibration.c_r_over_c_d_lsq_ci95.upper
+    ratio = calibration.lsq.c_r_over_c_d
+    lo, hi = calibration.lsq.c_r_over_c_d_ci95.lower, calibration.lsq.c_r_over_c_d_ci95.upper
     curve_lines = {
         "t_inflation_paper": (f"model, $C_R/C_D$ = {PAPER_C_R_OVER_C_D:g} (paper)", {"ls": "--", "color": "tab:red"}),
         "t_inflation_calibrated": (f"model, $C_R/C_D$ = {ratio:.3f} (least squares)", {"color": "k"}),
@@ -281,7 +281,6 @@ def run_comparison(
     metrics = {
         "n_rows": int(len(predictions)),
         "n_predicted": int(predictions["status"].isin(["predicted", "predicted_with_assumptions"]).sum()),
-        "c_r_over_c_d": calibration.c_r_over_c_d_lsq,
         # the C_R / C_D of each C_D choice: the calibration's fit under that rule
         "c_r_over_c_d_by_choice": {choice: calibration.fit(rule).c_r_over_c_d
                                    for choice, rule in cmp.CHOICE_RULES.items()},
@@ -310,9 +309,10 @@ def run_comparison(
     units = {k: v for k, v in cmp.PREDICTION_UNITS.items() if k in predictions.columns}
     contract = calibration.to_dict()
     metadata = {
-        "calibration": {**{k: contract[k] for k in ("c_r_over_c_d_lsq", "c_r_over_c_d_lsq_ci95", "c_d_rule",
-                                                    "c_d_subsonic", "rp_over_d0", "b_x", "b_r")},
-                        "c_r_over_c_d_mach_table": contract["fits"]["mach_table"]["c_r_over_c_d"]},
+        "calibration": {**{k: contract[k] for k in ("c_d_rule", "c_d_subsonic", "rp_over_d0", "b_x", "b_r")},
+                        **{f"c_r_over_c_d_{rule}_lsq": contract["fits"][rule]["c_r_over_c_d"]
+                           for rule in ("subsonic", "mach_table")},
+                        "c_r_over_c_d_subsonic_lsq_ci95": contract["fits"]["subsonic"]["c_r_over_c_d_ci95"]},
         "settings": {k: getattr(settings, k) for k in ("missing_k_p", "missing_mach", "subsonic_mach")},
         "log_ratio": "log(predicted / measured), natural logarithm",
     }

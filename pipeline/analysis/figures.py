@@ -236,6 +236,7 @@ def calibration_figure(
     replicates : bootstrap replicates of C_R / C_D.
     """
     contract = calibration.to_dict()
+    lsq = contract["fits"][contract["c_d_rule"]]  # the least-squares fit of the points' rule
     fig = new_figure(13.0, 4.3)
     ax1, ax2, ax3 = fig.subplots(1, 3)
     n = contract["n_points"]
@@ -243,17 +244,17 @@ def calibration_figure(
              label=r"$s(a) = (RSS(a)/(n-1))^{1/2}$")
     threshold = float(np.sqrt(profile["threshold_rss"].iloc[0] / (n - 1)))
     ax1.axhline(threshold, color="0.4", ls="--", lw=1, label=f"profile threshold ({contract['profile_method'].upper()}, 95 %)")
-    lo, hi = contract["c_r_over_c_d_lsq_ci95"]
+    lo, hi = lsq["c_r_over_c_d_ci95"]
     ax1.axvspan(lo, hi, color="tab:blue", alpha=0.15, label=f"profile 95 %: [{lo:.3f}, {hi:.3f}]")
-    ax1.axvline(contract["c_r_over_c_d_lsq"], color="tab:blue", lw=1.5,
-                label=f"least squares: {contract['c_r_over_c_d_lsq']:.3f}")
+    ax1.axvline(lsq["c_r_over_c_d"], color="tab:blue", lw=1.5,
+                label=f"least squares: {lsq['c_r_over_c_d']:.3f}")
     ax1.axvline(contract["paper_c_r_over_c_d"], color="tab:red", ls="--", lw=1.3,
                 label=f"paper: {contract['paper_c_r_over_c_d']:.2f}")
     ax1.axvline(contract["c_r_over_c_d"], color="tab:green", ls="-.", lw=1.3,
                 label=f"single point (row {contract['anchor']['row']}): {contract['c_r_over_c_d']:.3f}")
     ymin = float(np.nanmin(profile["log_residual_std"]))
     ymax = float(np.nanmax(profile["log_residual_std"]))
-    b_lo, b_hi = contract["c_r_over_c_d_lsq_bootstrap_ci95"]
+    b_lo, b_hi = lsq["c_r_over_c_d_bootstrap_ci95"]
     ax1.errorbar([np.median(replicates)], [ymin + 0.45 * (ymax - ymin)], xerr=[[np.median(replicates) - b_lo], [b_hi - np.median(replicates)]],
                  fmt="s", color="tab:purple", capsize=4, ms=4, label=f"bootstrap 95 %: [{b_lo:.3f}, {b_hi:.3f}]")
     s_lo, s_hi = contract["c_r_over_c_d_ci95"]
@@ -270,14 +271,14 @@ def calibration_figure(
     pts = pd.DataFrame(contract["points"])
     k_p = pts["k_p"].to_numpy(float)
     wind = pts["wind_tunnel"].to_numpy(bool)
-    for column, color, label in (("log_residual_lsq", "tab:blue", f"least squares ({contract['c_r_over_c_d_lsq']:.3f})"),
+    for column, color, label in (("log_residual_lsq", "tab:blue", f"least squares ({lsq['c_r_over_c_d']:.3f})"),
                                  ("log_residual_paper", "tab:red", f"paper ({contract['paper_c_r_over_c_d']:.2f})")):
         r = pts[column].to_numpy(float)
         ax2.scatter(k_p[~wind], r[~wind], facecolors="none", edgecolors=color, s=40, label=f"{label}, flight")
         ax2.scatter(k_p[wind], r[wind], color=color, s=40, label=f"{label}, wind tunnel")
     for x, r, row in zip(k_p, pts["log_residual_lsq"], pts["row"]):
         ax2.annotate(str(row), (x, r), xytext=(4, 3), textcoords="offset points", fontsize=6.5, color="0.35")
-    sd = contract["log_residual_std"]
+    sd = lsq["log_residual_std"]
     ax2.axhspan(-2 * sd, 2 * sd, color="0.7", alpha=0.2, label=r"$\pm 2 s$ (least squares)")
     ax2.axhline(0, color="k", lw=0.8)
     ax2.set_xscale("log")

@@ -46,10 +46,14 @@ Mach-dependent columns of its cases are then set from the test's own Mach number
 temperature, pressure) are NaN in its cases.
 
 The metrics: ``n`` (tests), ``mean_log_ratio`` and ``std_log_ratio`` of ln(nominal /
-measured) of the force (std null for n < 2), and per scheme and quantity (force, time)
-the coverage (measured below the predicted P99.865: count and fraction of the tests
-predicted) and the width (P99.865 over measured: median, min, max), the tests that exceed
-their P99.865, the tests with no prediction, and the settings. No validate row gives n = 0.
+measured) of the force (std null for n < 2) with ``n_failures`` and ``nominal_failures``:
+a test with a measurement whose nominal case ran and did not inflate is a failure of the
+model, counted and named, never dropped (the same of the time in ``time_log_ratio``); and
+per scheme and quantity (force, time) the coverage (measured below the predicted P99.865:
+count and fraction of the tests predicted; a test whose Monte Carlo gives no finite
+P99.865 counts as not covered and is listed in ``failed``) and the width (P99.865 over
+measured: median, min, max, of the finite ones), the tests that exceed their P99.865, the
+tests with no prediction, and the settings. No validate row gives n = 0.
 """
 
 from __future__ import annotations
@@ -67,6 +71,7 @@ import pandas as pd
 from pipeline import io
 from pipeline.analysis.calibration import read_table
 from pipeline.analysis.validation_outputs import (
+    NOT_RUN,
     PREDICTED,
     QUANTITIES,
     VALIDATION_UNITS,
@@ -88,7 +93,7 @@ from pipeline.montecarlo.evaluate import simulate_cases
 from pipeline.montecarlo.simulate import SimulationSettings, simulation_settings
 from pipeline.params import load_params, settings_from_params
 from pipeline.physics.atmosphere import atmosphere
-from pipeline.physics.conditions import case_drag_coefficient, froude_number
+from pipeline.physics.conditions import case_drag_coefficient, froude_number, line_ratio
 from pipeline.stats import split_by_status, summarize
 
 #: The percentiles of the Monte Carlo at each test [%].
@@ -116,11 +121,13 @@ class ValidationSettings:
         and numerics the Monte Carlo at each test takes.
     n : cases of the Monte Carlo at each test and scheme.
     seed : its seed (the same for every test).
+
+    No defaults: params.yaml is their one home (a missing key is refused).
     """
 
-    base_experiment: str = "default"
-    n: int = 2048
-    seed: int = 0
+    base_experiment: str
+    n: int
+    seed: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> ValidationSettings:
@@ -304,7 +311,7 @@ def nominal_case(test: Mapping[str, Any], experiment: Experiment) -> pd.DataFram
         "c_d": c_d, "c_r": coefficients["c_r_over_c_d"] * c_d,
         "b_x": coefficients["b_x"], "b_r": coefficients["b_r"],
         "froude": float(froude_number(float(test["velocity_m_s"]), rp)),
-        "x0": (line_length + 0.5 * d0) / rp, "r0": coefficients["r0"], "gamma0": 0.0,
+        "x0": float(line_ratio(line_length, d0, rp)), "r0": coefficients["r0"], "gamma0": 0.0,
         **{key: float(value) for key, value in experiment.numerics.items()},
         "rp_m": rp, "sp_m2": float(test["sp_m2"]), "velocity_m_s": float(test["velocity_m_s"]),
         "dynamic_pressure_Pa": float(test["dynamic_pressure_Pa"]),
@@ -366,7 +373,7 @@ def predict_test(test: Mapping[str, Any], base_path: Path, base: Mapping[str, An
     forms used (scheme -> the experiment record's ``model_form``)."""
     kind = str(test["parachute_type"])
     reason = evidence_reason(document, paths["model_form"], kind)
-    nominal = {"nominal_N": math.nan, "nominal_time_s": math.nan, "nominal_status": "not run: " + str(reason)}
+    nominal = {"nominal_N": math.nan, "nominal_time_s": math.nan, "nominal_status": f"{NOT_RUN}: {reason}"}
     experiments: dict[str, Experiment] = {}
     if kind in (document.get("types") or {}):
         # the residual factor's experiment holds the type's own C_R / C_D and the base's coefficients

@@ -24,6 +24,20 @@ QUANTITIES: dict[str, tuple[str, str, str]] = {
 }
 #: The prediction of a test that has one.
 PREDICTED = "predicted"
+#: The status of a case that gives a prediction.
+INFLATED = "inflated"
+#: The nominal status of a test that was not run (its type has no evidence): no prediction
+#: by rule, counted apart (``no_prediction``), not a failure of the model.
+NOT_RUN = "not run"
+#: How coverage and width treat a test whose prediction failed (metrics/validation.json).
+COVERAGE_RULE = ("over the tests predicted that measured the quantity; the P99.865 of a test is over the "
+                 "inflated cases of its Monte Carlo (n_inflated of n_cases in validation.parquet); a test whose "
+                 "Monte Carlo gives no finite P99.865 (no case inflated) counts as not covered (in above_p99_865 "
+                 "and failed) and has no width")
+#: How the nominal ln-ratio statistics treat a test the model fails to predict.
+LOG_RATIO_RULE = ("mean and std over the tests with a finite nominal prediction (n_log_ratio); a test with a "
+                  "measurement whose nominal case ran and did not inflate is a failure of the model: counted in "
+                  "n_failures and named in nominal_failures, never dropped (it has no finite ratio)")
 
 #: Columns of validation.parquet (one row per test and scheme), with units.
 VALIDATION_UNITS: dict[str, str] = {
@@ -69,6 +83,18 @@ def validation_table(tests: pd.DataFrame, predictions: list[list[dict[str, Any]]
     return out[[c for c in VALIDATION_UNITS if c in out.columns]]
 
 
+def nominal_failures(rows: pd.DataFrame, quantity: str) -> list[str]:
+    """The tests (one row each) with a measurement of ``quantity`` whose nominal case ran
+    and gave no finite prediction: failures of the model, with their status."""
+    measured, _, _ = QUANTITIES[quantity]
+    nominal = rows["nominal_N" if quantity == "force" else "nominal_time_s"].to_numpy(float)
+    status = rows["nominal_status"].astype(str)
+    ran = ~status.str.startswith(NOT_RUN).to_numpy(bool)
+    failing = np.isfinite(rows[measured].to_numpy(float)) & ran & ~np.isfinite(nominal)
+    return [f"{s} row {int(r)}: nominal status {st}" for s, r, st, bad in
+            zip(rows["source"], rows["row"], status, failing) if bad]
+
+
 def _finite(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     return values[np.isfinite(values)]
@@ -76,7 +102,8 @@ def _finite(values: np.ndarray) -> np.ndarray:
 
 def scheme_metrics(table: pd.DataFrame, scheme: str) -> dict[str, Any]:
     """Coverage and width of one scheme, per quantity, over the tests it predicts that
-    measured the quantity; the tests with no prediction counted apart."""
+    measured the quantity (:data:`COVERAGE_RULE`: a failed prediction is not covered);
+    the tests with no prediction counted apart."""
     rows = table[table["scheme"] == scheme]
     predicted = rows["prediction"] == PREDICTED
     out: dict[str, Any] = {"n_tests": int(len(rows)), "n_predicted": int(predicted.sum()),
@@ -86,9 +113,13 @@ def scheme_metrics(table: pd.DataFrame, scheme: str) -> dict[str, Any]:
         with_value = predicted & np.isfinite(rows[measured].to_numpy(float))
         below = rows.loc[with_value, "below_p99_865" if quantity == "force" else "time_below_p99_865"].to_numpy(bool)
         width = _finite(rows.loc[with_value, f"width_{quantity}"].to_numpy(float))
+        upper = rows.loc[with_value, "p99_865_N" if quantity == "force" else "p99_865_time_s"].to_numpy(float)
         n = int(with_value.sum())
         out[quantity] = {
             "n": n,
+            "failed": [f"{s} row {int(r)}: no finite P99.865 (no case inflated)" for s, r, u in
+                       zip(rows.loc[with_value, "source"], rows.loc[with_value, "row"], upper) if not np.isfinite(u)],
+            "rule": COVERAGE_RULE,
             "coverage": {"n_below_p99_865": int(below.sum()), "fraction_below_p99_865":
                          float(below.mean()) if n else None,
                          "above_p99_865": [f"{s} row {int(r)}" for s, r, b in
@@ -104,14 +135,19 @@ def scheme_metrics(table: pd.DataFrame, scheme: str) -> dict[str, Any]:
 
 def validation_metrics(table: pd.DataFrame, settings_record: Mapping[str, Any]) -> dict[str, Any]:
     """``n`` (tests), ``mean_log_ratio`` and ``std_log_ratio`` of the force's ln(nominal /
-    measured) (null where undefined: no test, or std of fewer than 2), per scheme its
+    measured) (null where undefined: no test, or std of fewer than 2), ``n_failures`` and
+    ``nominal_failures`` (the tests the model failed to predict, by quantity: counted, never
+    dropped, :data:`LOG_RATIO_RULE`), the same of the time (``time_log_ratio``), per scheme its
     coverage and width (:func:`scheme_metrics`), the same per parachute type (``by_type``),
     and the settings. The top-level
     ``fraction_below_p99_865`` is the default scheme's (reconstruction) force coverage."""
     first = table[table["scheme"] == SCHEMES[0]] if len(table) else table
     n = int(len(first))
-    statistics = log_ratio_statistics(first["log_ratio_nominal"].to_numpy(float)) if n else \
-        log_ratio_statistics(np.array([]))
+    failures = {quantity: nominal_failures(first, quantity) if n else [] for quantity in QUANTITIES}
+    statistics = log_ratio_statistics(first["log_ratio_nominal"].to_numpy(float) if n else np.array([]),
+                                      len(failures["force"]))
+    time_statistics = log_ratio_statistics(first["log_ratio_nominal_time"].to_numpy(float) if n else np.array([]),
+                                           len(failures["time"]))
     schemes = {scheme: scheme_metrics(table, scheme) for scheme in SCHEMES}
     default = schemes[SCHEMES[0]]["force"]["coverage"]
     return {
@@ -119,6 +155,10 @@ def validation_metrics(table: pd.DataFrame, settings_record: Mapping[str, Any]) 
         "n_log_ratio": statistics["n"],
         "mean_log_ratio": statistics["mean_log_ratio"],
         "std_log_ratio": statistics["std_log_ratio"],
+        "n_failures": statistics["n_failures"],
+        "nominal_failures": failures,
+        "time_log_ratio": time_statistics,
+        "log_ratio_rule": LOG_RATIO_RULE,
         "fraction_below_p99_865": default["fraction_below_p99_865"],
         "above_p99_865": default["above_p99_865"],
         "schemes": schemes,

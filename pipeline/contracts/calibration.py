@@ -3,9 +3,10 @@
 C_R / C_D is fitted under a rule for C_D (:data:`C_D_RULES`), and a fitted ratio belongs
 to its rule: C_R = (C_R / C_D) C_D holds only with the C_D it was fitted with. ``fits``
 holds one least-squares fit per rule, each stating its ``c_d_rule`` and carrying its own
-profile and bootstrap intervals; the top-level fits (the paper-style single point, the
-least-squares ``c_r_over_c_d_lsq``, the B_r trade and the points) are those of the rule
-``c_d_rule``. A user of a ratio takes the fit of the rule it applies
+profile and bootstrap intervals: ``fits.subsonic`` (the paper's inflation-time fit) and
+``fits.mach_table`` (the Monte Carlo's rule) are the least-squares fits, written once. The
+top-level paper-style single point (``c_r_over_c_d``), the B_r trade and the points are
+those of the rule ``c_d_rule``. A user of a ratio takes the fit of the rule it applies
 (:meth:`Calibration.fit`).
 
 The calibrate stage writes it (:meth:`Calibration.to_json`); the compare stage, the
@@ -201,10 +202,6 @@ class Calibration:
     ----------
     c_r_over_c_d, c_r_over_c_d_ci95 : the paper-style fit at the anchor point, and its
         interval from the least-squares scatter [-].
-    c_r_over_c_d_lsq, c_r_over_c_d_lsq_ci95 : least squares on log t_i* over every point,
-        and its profile-likelihood interval (``profile_method``) [-].
-    c_r_over_c_d_lsq_bootstrap_ci95 : the pairs-bootstrap percentile interval [-].
-    log_residual_std : scatter of log t_i* about the least-squares fit [-].
     n_points : number of points fitted.
     c_d_rule : the C_D rule of the fits above, of ``b_r_trade`` and of ``points`` (one of
         :data:`C_D_RULES`; the calibrate stage's is ``subsonic``).
@@ -217,13 +214,11 @@ class Calibration:
     parachute_type : the type fitted.
     level : confidence level of the intervals.
     profile_method : ``"f"`` or ``"lr"``.
-    c_r_over_c_d_lsq_lr_ci95 : the likelihood-ratio profile interval [-].
-    c_r_over_c_d_lsq_at_bound : True when the least-squares fit is on a search bound.
-    bootstrap, anchor : see :class:`BootstrapSummary`, :class:`AnchorPoint`.
+    anchor : see :class:`AnchorPoint`.
     paper_c_r_over_c_d, log_residual_std_paper : the paper's ratio and the scatter about
         it (NaN where it does not open every canopy) [-].
-    fits : C_D rule -> :class:`RuleFit`, the least-squares fit under each rule (it holds
-        ``c_d_rule``'s fit, equal to ``c_r_over_c_d_lsq``).
+    fits : C_D rule -> :class:`RuleFit`, the least-squares fit under each rule, with its
+        intervals and scatter (``c_d_rule``'s among them: :attr:`lsq`).
     b_r_trade : see :class:`BrTradeEntry`.
     rows : the table rows fitted; points : see :class:`CalibrationPoint`.
     by_type : parachute type -> :class:`~pipeline.contracts.type_fits.TypeFit`, C_R / C_D of
@@ -235,10 +230,6 @@ class Calibration:
 
     c_r_over_c_d: float
     c_r_over_c_d_ci95: Interval
-    c_r_over_c_d_lsq: float
-    c_r_over_c_d_lsq_ci95: Interval
-    c_r_over_c_d_lsq_bootstrap_ci95: Interval
-    log_residual_std: float
     n_points: int
     c_d_rule: str
     c_d_subsonic: float
@@ -253,9 +244,6 @@ class Calibration:
     parachute_type: str
     level: float
     profile_method: str
-    c_r_over_c_d_lsq_lr_ci95: Interval
-    c_r_over_c_d_lsq_at_bound: bool
-    bootstrap: BootstrapSummary
     anchor: AnchorPoint
     paper_c_r_over_c_d: float
     log_residual_std_paper: float
@@ -279,10 +267,6 @@ class Calibration:
         calibration = cls(
             c_r_over_c_d=r.number("c_r_over_c_d", positive=True),
             c_r_over_c_d_ci95=r.interval("c_r_over_c_d_ci95", positive=True),
-            c_r_over_c_d_lsq=r.number("c_r_over_c_d_lsq", positive=True),
-            c_r_over_c_d_lsq_ci95=r.interval("c_r_over_c_d_lsq_ci95", positive=True),
-            c_r_over_c_d_lsq_bootstrap_ci95=r.interval("c_r_over_c_d_lsq_bootstrap_ci95", positive=True),
-            log_residual_std=r.number("log_residual_std"),
             n_points=r.integer("n_points"),
             c_d_rule=r.text("c_d_rule"),
             c_d_subsonic=r.number("c_d_subsonic", positive=True),
@@ -297,9 +281,6 @@ class Calibration:
             parachute_type=r.text("parachute_type"),
             level=r.number("level", positive=True),
             profile_method=r.text("profile_method"),
-            c_r_over_c_d_lsq_lr_ci95=r.interval("c_r_over_c_d_lsq_lr_ci95", positive=True),
-            c_r_over_c_d_lsq_at_bound=r.flag("c_r_over_c_d_lsq_at_bound"),
-            bootstrap=BootstrapSummary.read(r.child("bootstrap")),
             anchor=AnchorPoint.read(r.child("anchor")),
             paper_c_r_over_c_d=r.number("paper_c_r_over_c_d", positive=True),
             log_residual_std_paper=r.number("log_residual_std_paper", null=math.nan),
@@ -319,8 +300,8 @@ class Calibration:
         return calibration
 
     def _check_fits(self, r: FieldReader) -> None:
-        """Each fit is of the rule its key names, with one C_D per row; the top-level rule's
-        fit is the top-level least-squares fit."""
+        """Each fit is of the rule its key names, with one C_D per row; the top-level rule
+        has its fit."""
         if self.c_d_rule not in C_D_RULES:
             raise r.fail("c_d_rule", f"unknown C_D rule {self.c_d_rule!r}; known: {', '.join(C_D_RULES)}")
         for rule, fit in self.fits.items():
@@ -330,12 +311,15 @@ class Calibration:
                 raise r.fail(f"fits.{rule}.c_d_rule", f"the fit under key {rule!r} claims the rule {fit.c_d_rule!r}")
             if len(fit.c_d) != len(self.rows):
                 raise r.fail(f"fits.{rule}.c_d", f"expected one C_D per row ({len(self.rows)}), got {len(fit.c_d)}")
-        own = self.fits.get(self.c_d_rule)
-        if own is None:
+        if self.c_d_rule not in self.fits:
             raise r.fail(f"fits.{self.c_d_rule}", f"missing: the fit of c_d_rule {self.c_d_rule!r}")
-        if own.c_r_over_c_d != self.c_r_over_c_d_lsq:
-            raise r.fail(f"fits.{self.c_d_rule}.c_r_over_c_d",
-                         f"{own.c_r_over_c_d!r} differs from c_r_over_c_d_lsq {self.c_r_over_c_d_lsq!r} (same rule)")
+
+    @property
+    def lsq(self) -> RuleFit:
+        """The least-squares fit of the top-level rule ``c_d_rule`` (``fits.<c_d_rule>``;
+        the calibrate stage's is ``subsonic``): the fit the single point, the B_r trade and
+        the points go with."""
+        return self.fits[self.c_d_rule]
 
     def type_fit(self, parachute_type: str, origin: str = "calibration") -> type_fits.TypeFit:
         """The per-type fit of ``parachute_type`` (:data:`~pipeline.contracts.type_fits.BY_TYPE_C_D_RULE`).

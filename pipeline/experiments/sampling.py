@@ -59,7 +59,7 @@ from pipeline.experiments.domain import DOMAIN_COLUMNS, outside_data_flags
 from pipeline.experiments.fields import FIELDS, field_spec
 from pipeline.experiments.loading import load_experiment
 from pipeline.experiments.model_form import reconstructed_columns
-from pipeline.experiments.schema import Experiment
+from pipeline.experiments.schema import Experiment, default_line_length_m
 from pipeline.experiments.validation import check_case_count, correlation_matrix
 from pipeline.physics.conditions import column_units, dimensionless_columns
 
@@ -181,7 +181,7 @@ def sampled_columns(experiment: Experiment, u: np.ndarray, start: int) -> dict[s
         else:
             columns[column] = np.full(rows, float(value))
         if path == "parachute.d0_m" and "parachute.line_length_m" not in experiment.inputs:
-            columns["line_length_m"] = columns["d0_m"]  # L_s = D_0, per case [1]
+            columns["line_length_m"] = default_line_length_m(columns["d0_m"])  # per case
     # the reconstruction's C_R / C_D and force factor, from the case's own scores and weight
     columns.update(reconstructed_columns(experiment.model_form, columns))
     for key, value in experiment.numerics.items():

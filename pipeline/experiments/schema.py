@@ -26,6 +26,19 @@ from typing import Any
 
 from pipeline.experiments.distributions import Distribution
 from pipeline.experiments.fields import field_spec, parse_integer
+from pipeline.model.inputs import PAPER_LINE_LENGTH_OVER_D0
+
+#: The suspension lines of an experiment that gives none: the paper's L_s = D_0 [1], per
+#: case (:func:`default_line_length_m`), as the experiment record states it.
+LINE_LENGTH_DEFAULT: dict[str, Any] = {"equal_to": "parachute.d0_m", "times": PAPER_LINE_LENGTH_OVER_D0}
+
+
+def default_line_length_m(d0_m: Any) -> Any:
+    """The default suspension-line length L_s [m] of a constructed diameter D_0 [m]: the
+    paper's L_s = D_0 [1] (:data:`pipeline.model.inputs.PAPER_LINE_LENGTH_OVER_D0`). The
+    one home of the default: the validation of a constant D_0 and the sampling of a
+    dispersed one both call it."""
+    return PAPER_LINE_LENGTH_OVER_D0 * d0_m
 
 
 @dataclass(frozen=True)
@@ -102,7 +115,7 @@ class Experiment:
         if self.kind == "dimensional" and "coefficients.c_r_over_c_d" not in self.inputs:
             _put(out, "coefficients.c_r_over_c_d", {"drawn_from": "model_form reconstruction"})
         if self.kind == "dimensional" and "parachute.line_length_m" not in self.inputs:
-            _put(out, "parachute.line_length_m", {"equal_to": "parachute.d0_m"})
+            _put(out, "parachute.line_length_m", dict(LINE_LENGTH_DEFAULT))
         if self.kind == "dimensional":  # keep the file's section order
             out = {k: out[k] for k in ("name", "description", "kind", "source", "parachute",
                                        "forebody", "deployment", "coefficients") if k in out}

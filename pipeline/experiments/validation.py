@@ -42,7 +42,7 @@ from pipeline.experiments.fields import (
     parse_value,
 )
 from pipeline.experiments.model_form import parse_model_form_section, resolve_model_form
-from pipeline.experiments.schema import Experiment
+from pipeline.experiments.schema import Experiment, default_line_length_m
 from pipeline.stats.design_load import DESIGN_LOAD_STATISTIC, design_load_cases_required
 
 logger = logging.getLogger("pipeline.experiments")
@@ -339,7 +339,7 @@ def _fill_either_or_defaults(values: dict[str, Any], kind: str) -> dict[str, Any
     """The inputs: the defaults of the either-or groups filled in, absent fields left out."""
     if kind == "dimensional":
         if values["parachute.line_length_m"] is ABSENT and not isinstance(values["parachute.d0_m"], Distribution):
-            values["parachute.line_length_m"] = values["parachute.d0_m"]  # L_s = D_0 [1]
+            values["parachute.line_length_m"] = default_line_length_m(values["parachute.d0_m"])
     else:
         if values["dimensionless.k_c"] is ABSENT and values["dimensionless.canopy_mass_fraction"] is ABSENT:
             values["dimensionless.canopy_mass_fraction"] = 0.5  # k_c = k_p / 2 [1]

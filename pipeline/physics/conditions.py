@@ -99,6 +99,18 @@ def mass_ratio(mass_kg, density_kg_m3, radius_m) -> np.ndarray:
     return 3.0 * m / (4.0 * np.asarray(density_kg_m3, dtype=float) * np.pi * np.asarray(radius_m, dtype=float) ** 3)
 
 
+def line_ratio(line_length_m, d0_m, rp_m) -> np.ndarray:
+    """x0 = (L_s + R_0) / R_p [-] (Eq. 8 of [1]), with R_0 = D_0 / 2.
+
+    Parameters
+    ----------
+    line_length_m : suspension-line length L_s [m].
+    d0_m : constructed diameter D_0 [m].
+    rp_m : projected radius at full inflation R_p [m].
+    """
+    return (np.asarray(line_length_m, dtype=float) + 0.5 * np.asarray(d0_m, dtype=float)) / np.asarray(rp_m, dtype=float)
+
+
 def froude_number(velocity_m_s, radius_m, g: float = G0) -> np.ndarray:
     """Froude number Fr = V_0 / sqrt(g R_p) [-] of [1].
 
@@ -319,7 +331,7 @@ def _add_dimensional(out: dict[str, np.ndarray], source: str | None) -> None:
     out["c_d"] = _case_c_d(out["c_d_table"], rp_over_d0, out["c_d_factor"])
     out["c_r"] = np.asarray(out["c_r_over_c_d"], dtype=float) * out["c_d"]
     out["froude"] = froude_number(air["velocity_m_s"], rp)
-    out["x0"] = (np.asarray(out["line_length_m"], dtype=float) + 0.5 * d0) / rp
+    out["x0"] = line_ratio(out["line_length_m"], d0, rp)
     out["gamma0"] = np.radians(np.asarray(out["trajectory_angle_deg"], dtype=float))
     _refuse(~(out["x0"] > X0_MIN), out, source,
             "parachute.line_length_m: x0 = (L_s + R_0)/R_p must exceed 1 + pi/2 (the cone-sphere "

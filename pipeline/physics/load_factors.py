@@ -25,7 +25,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from pipeline.coefficients import area_ratio
+from pipeline.coefficients import nominal_area_drag_coefficient
 
 __all__ = ["G0_M_S2", "LOAD_FACTOR_INPUTS", "LOAD_FACTOR_RESULTS", "load_factor_columns"]
 
@@ -68,7 +68,7 @@ def load_factor_columns(cases: Mapping[str, np.ndarray], peak_force_N: np.ndarra
     model = np.asarray(peak_force_model_N, dtype=float)
     n = force.shape[0]
     s0_m2 = 0.25 * math.pi * _column(cases, "d0_m", n) ** 2
-    c_d0 = _column(cases, "c_d_table", n) * area_ratio()
+    c_d0 = nominal_area_drag_coefficient(_column(cases, "c_d_table", n))
     drag_N = _column(cases, "dynamic_pressure_Pa", n) * c_d0 * s0_m2
     weight_N = _column(cases, "forebody_mass_kg", n) * G0_M_S2
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -256,7 +256,7 @@ def convergence_section(folder: OutputFolder, figs: Mapping[str, str]) -> list[s
 
 def _calibration_lines(calibration: Mapping) -> list[str]:
     parts = []
-    for key in ("c_r_over_c_d", "c_r_over_c_d_lsq"):
+    for key in ("c_r_over_c_d",):  # the single point; the least-squares fits are under fits
         if key in calibration:
             parts.append(f"`{key}` = {format_sig(calibration[key])}, 95 % interval "
                          f"{interval_text(calibration.get(key + '_ci95'))}")

@@ -15,9 +15,10 @@ by least squares on log t_i* over every DGB row with a time (k_t as given), unde
 rule: "subsonic" (the type's subsonic C_D at every point) and "mach_table" (C_D(Mach) from
 the drag table, the rule of the Monte Carlo), C_D on the projected area pi (R_p)^2.
 Writes --out (JSON, the contract the later stages read, pipeline.contracts.calibration):
-c_r_over_c_d and c_r_over_c_d_ci95 (single point), c_r_over_c_d_lsq and its profile,
-likelihood-ratio and bootstrap intervals (the subsonic rule, c_d_rule), fits.<rule> (each
-rule's fit with its own intervals, scatter and point C_D), log_residual_std, n_points,
+c_r_over_c_d and c_r_over_c_d_ci95 (single point, under c_d_rule: subsonic), fits.<rule>
+(the least-squares fit of each rule, written once: fits.subsonic the paper's inflation-time
+fit, fits.mach_table the Monte Carlo's, each with its profile, likelihood-ratio and
+bootstrap intervals, scatter log_residual_std and point C_D), n_points,
 c_d_subsonic, rp_over_d0, drag_table_area_ratio, b_x, b_r, b_r_trade, rows and points
 (all of the disk-gap-band rows), and by_type: C_R / C_D of every parachute type under
 C_D(Mach), fitted on the type's own rows where it has at least calibration.min_time_tests

@@ -29,9 +29,11 @@ into --out:
   validation.png       predicted against measured, log-log, the 1:1 line and the bands
 
 and to --metrics (JSON): n, mean_log_ratio and std_log_ratio of the force's ln(nominal /
-measured), per scheme and quantity the coverage (measured below the predicted P99.865:
-count and fraction) and the width (P99.865 / measured: median, min, max), the tests with
-no prediction, and the settings. No validate row: n = 0, not an error. Nothing is written
+measured) with n_failures and nominal_failures (a test the model fails to predict is a
+failure, counted and named, never dropped), per scheme and quantity the coverage
+(measured below the predicted P99.865: count and fraction; a failed Monte Carlo counts as
+not covered, listed in failed) and the width (P99.865 / measured: median, min, max), the
+tests with no prediction, and the settings. No validate row: n = 0, not an error. Nothing is written
 if an input is refused.
 """
 

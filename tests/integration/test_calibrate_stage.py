@@ -35,8 +35,11 @@ calibration:
   b_r_trade: [0.5, 1.0, 2.0]
 """
 
-CONTRACT_NUMBERS = ("c_r_over_c_d", "c_r_over_c_d_lsq", "log_residual_std", "c_d_subsonic", "b_x", "b_r")
-CONTRACT_INTERVALS = ("c_r_over_c_d_ci95", "c_r_over_c_d_lsq_ci95", "c_r_over_c_d_lsq_bootstrap_ci95")
+CONTRACT_NUMBERS = ("c_r_over_c_d", "c_d_subsonic", "b_x", "b_r")
+CONTRACT_INTERVALS = ("c_r_over_c_d_ci95",)
+#: The least-squares fit of each C_D rule, written once under fits.<rule> (no top-level copy).
+FIT_NUMBERS = ("c_r_over_c_d", "log_residual_std")
+FIT_INTERVALS = ("c_r_over_c_d_ci95", "c_r_over_c_d_lr_ci95", "c_r_over_c_d_bootstrap_ci95")
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +66,16 @@ def test_contract_keys_exist_and_are_finite(contract):
     for key in CONTRACT_INTERVALS:
         lo, hi = contract[key]
         assert math.isfinite(lo) and math.isfinite(hi) and lo < hi, key
+    assert set(contract["fits"]) == {"subsonic", "mach_table"}
+    for fit in contract["fits"].values():
+        for key in FIT_NUMBERS:
+            assert math.isfinite(fit[key]), key
+        for key in FIT_INTERVALS:
+            lo, hi = fit[key]
+            assert math.isfinite(lo) and math.isfinite(hi) and lo < hi, key
+    # one home for each fit: no top-level least-squares copy beside fits.<rule>
+    assert not [key for key in contract if key.startswith("c_r_over_c_d_lsq")]
+    assert "log_residual_std" not in contract and "bootstrap" not in contract
     assert contract["n_points"] == 8
     # Table 1's disk-gap-band rows with a time are rows 1-8.
     assert contract["rows"] == list(range(1, 9))
@@ -73,10 +86,12 @@ def test_contract_keys_exist_and_are_finite(contract):
 
 
 def test_intervals_hold_their_estimates(contract):
-    for key, interval in (("c_r_over_c_d", "c_r_over_c_d_ci95"), ("c_r_over_c_d_lsq", "c_r_over_c_d_lsq_ci95"),
-                          ("c_r_over_c_d_lsq", "c_r_over_c_d_lsq_bootstrap_ci95")):
-        lo, hi = contract[interval]
-        assert lo < contract[key] < hi
+    lo, hi = contract["c_r_over_c_d_ci95"]
+    assert lo < contract["c_r_over_c_d"] < hi
+    for fit in contract["fits"].values():
+        for interval in FIT_INTERVALS:
+            lo, hi = fit[interval]
+            assert lo < fit["c_r_over_c_d"] < hi
 
 
 def test_single_point_fit_matches_row_8(contract):
@@ -91,7 +106,7 @@ def test_paper_ratio_lies_in_the_least_squares_interval(contract):
     # "A value of C_R = 0.77 C_D was selected to fit the low-altitude subsonic data" and
     # the resulting curve agreed closely with the DGB data [paper, Fig. 4]: the paper's
     # value should be compatible with a fit to all the DGB times.
-    lo, hi = contract["c_r_over_c_d_lsq_ci95"]
+    lo, hi = contract["fits"]["subsonic"]["c_r_over_c_d_ci95"]
     assert lo <= 0.77 <= hi
     lo, hi = contract["c_r_over_c_d_ci95"]
     assert lo <= 0.77 <= hi

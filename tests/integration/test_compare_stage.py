@@ -199,10 +199,10 @@ def test_malformed_calibration_exits_2_and_writes_nothing(run_dir, tmp_path, cap
     assert "calibration.json" in capsys.readouterr().err
     assert not out.exists() and not metrics.exists()
     contract = json.loads((run_dir / "calibration.json").read_text())
-    del contract["c_r_over_c_d_lsq"]
+    del contract["fits"]["subsonic"]["c_r_over_c_d"]
     bad.write_text(json.dumps(contract))
     assert main(compare_args(run_dir, bad, out, metrics)) == 2
-    assert "c_r_over_c_d_lsq" in capsys.readouterr().err
+    assert "fits.subsonic.c_r_over_c_d" in capsys.readouterr().err
     assert not out.exists() and not metrics.exists()
 
 

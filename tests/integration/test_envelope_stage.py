@@ -11,6 +11,7 @@ from scipy import stats
 from pipeline.cli import main
 from pipeline.model import inflate_batch_history
 from tests.fixtures_model_form import MODEL_FORM_FIXTURE
+from tests.fixtures_params import params_text
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -19,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[2]
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("envelope")
     params = out / "params.yaml"
-    params.write_text("simulate:\n  chunk_size: 300\n  band_points: 41\n  band_points_normalized: 21\n"
-                      "  band_bins: 400\n  n_highest: 3\n  n_random: 4\n  history_points: 21\n")
+    params.write_text(params_text(simulate={"chunk_size": 300, "band_points": 41, "band_points_normalized": 21,
+                                            "band_bins": 400, "n_highest": 3, "n_random": 4, "history_points": 21}))
     assert main(["sample", "--experiment", str(ROOT / "experiments/default.yaml"), "--out", str(out),
                  "--n", "2048", "--calibration", str(out / "absent.json"),
                  "--model-form", str(MODEL_FORM_FIXTURE)]) == 0

@@ -23,6 +23,7 @@ from pipeline.cli import main
 from pipeline.model import inflate, inflate_batch_history
 from pipeline.montecarlo import merged_bands
 from tests.fixtures_model_form import MODEL_FORM_FIXTURE
+from tests.fixtures_params import params_text
 
 ROOT = Path(__file__).resolve().parents[2]
 N_CASES = 700
@@ -33,7 +34,7 @@ def _params(tmp_path, **overrides):
                 "band_bins": 200, "n_highest": 3, "n_random": 5, "history_points": 31}
     settings.update(overrides)
     path = tmp_path / "params.yaml"
-    path.write_text("simulate:\n" + "".join(f"  {k}: {v}\n" for k, v in settings.items()))
+    path.write_text(params_text(simulate=settings))
     return str(path)
 
 

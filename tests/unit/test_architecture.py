@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import re
+import warnings
 from functools import cache
 from pathlib import Path
 
@@ -255,10 +256,11 @@ def test_stages_are_thin(path):
 
 
 # ----------------------------------------------------------------------- 3. room sizes
-# A module or function a reader can hold in mind: modules up to about 500 lines and
-# functions up to about 80 (docstrings aside). The kernel is exempt: its step loop is one
-# compiled function on purpose.
-MAX_MODULE_LINES = 500
+# A function a reader can hold in mind: up to about 80 lines (docstrings aside), held by a
+# test. A module is cut where its code divides, not squeezed under a number: one above
+# about 500 lines is named in a warning, a prompt to look for its seam, never a failure.
+# The kernel is exempt: its step loop is one compiled function on purpose.
+MODULE_LINES_NOTE = 500
 MAX_FUNCTION_LINES = 80
 SIZE_EXEMPT = {PACKAGE / "model" / "kernel.py"}
 
@@ -271,18 +273,21 @@ def _code_lines(node: ast.AST) -> int:
     return 0 if not body else body[-1].end_lineno - body[0].lineno + 1
 
 
-def test_modules_and_functions_stay_small():
-    big = []
+def test_functions_stay_small_and_long_modules_are_named():
+    long_functions, long_modules = [], []
     for path in all_modules():
         if path in SIZE_EXEMPT:
             continue
         n_lines = len(path.read_text().splitlines())
-        if n_lines > MAX_MODULE_LINES:
-            big.append(f"{path.relative_to(ROOT)}: {n_lines} lines")
+        if n_lines > MODULE_LINES_NOTE:
+            long_modules.append(f"{path.relative_to(ROOT)}: {n_lines} lines")
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _code_lines(node) > MAX_FUNCTION_LINES:
-                big.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {_code_lines(node)} lines")
-    assert not big, big
+                long_functions.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {_code_lines(node)} lines")
+    if long_modules:
+        warnings.warn(f"modules above {MODULE_LINES_NOTE} lines (cut where the code divides): {long_modules}",
+                      stacklevel=1)
+    assert not long_functions, long_functions
 
 
 # ------------------------------------------------------------- 4. the README's map

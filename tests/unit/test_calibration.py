@@ -181,8 +181,8 @@ def test_calibration_from_json_refuses_malformed_files(tmp_path):
         Calibration.from_json(path)
     good = calibration_contract()
     path.write_text(json.dumps(good))
-    assert Calibration.from_json(path).c_r_over_c_d_lsq == 0.75
-    for key, value in (("c_r_over_c_d_lsq", None), ("c_r_over_c_d_lsq_ci95", [0.8, 0.7]), ("b_r", "one")):
+    assert Calibration.from_json(path).lsq.c_r_over_c_d == 0.75
+    for key, value in (("c_r_over_c_d", None), ("c_r_over_c_d_ci95", [0.8, 0.7]), ("b_r", "one")):
         path.write_text(json.dumps({**good, key: value}))
         with pytest.raises(InputError, match=key):
             Calibration.from_json(path)

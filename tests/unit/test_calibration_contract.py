@@ -25,22 +25,21 @@ def test_round_trip_keeps_every_key_and_value(tmp_path):
     calibration = Calibration.from_json(write(tmp_path, data))
     assert calibration.anchor.k_t == math.inf and calibration.anchor.wind_tunnel
     assert math.isnan(calibration.b_r_trade[0].c_r_over_c_d_single_point)
-    assert calibration.c_r_over_c_d_lsq_ci95.lower == 0.72
+    assert calibration.lsq.c_r_over_c_d_ci95.lower == 0.72
     out = tmp_path / "again.json"
     calibration.to_json(out)
     assert json.loads(out.read_text()) == data  # inf and NaN written back as null
 
 
 @pytest.mark.parametrize(("key", "value", "message"), [
-    ("c_r_over_c_d_lsq", -0.1, "c_r_over_c_d_lsq: expected a positive number"),
+    ("c_r_over_c_d_lsq", -0.1, "fits.subsonic.c_r_over_c_d: expected a positive number"),
     ("c_r_over_c_d", 0.0, "c_r_over_c_d: expected a positive number"),
-    ("log_residual_std", None, "log_residual_std: expected a finite number"),
+    ("log_residual_std_paper", "0.1", "log_residual_std_paper: expected a finite number"),
     ("c_d_subsonic", "1.1", "c_d_subsonic: expected a finite number"),
     ("c_r_over_c_d_ci95", [0.9, 0.7], "c_r_over_c_d_ci95: expected \\[lower, upper\\]"),
-    ("c_r_over_c_d_lsq_ci95", [0.7, None], "c_r_over_c_d_lsq_ci95: expected \\[lower, upper\\]"),
-    ("c_r_over_c_d_lsq_bootstrap_ci95", [-0.1, 0.8], "c_r_over_c_d_lsq_bootstrap_ci95: expected a positive"),
+    ("c_r_over_c_d_lsq_ci95", [0.7, None], "fits.subsonic.c_r_over_c_d_ci95: expected \\[lower, upper\\]"),
     ("n_points", 2.5, "n_points: expected an integer"),
-    ("c_r_over_c_d_lsq_at_bound", 0, "c_r_over_c_d_lsq_at_bound: expected true or false"),
+    ("anchor", {"source": "table1"}, "anchor.row: missing required field"),
     ("points", {}, "points: expected a list"),
 ])
 def test_a_bad_value_is_refused_naming_file_and_key(tmp_path, key, value, message):
@@ -88,9 +87,9 @@ def test_file_and_json_problems(tmp_path):
 
 def test_writing_refuses_what_reading_would_and_writes_nothing(tmp_path):
     calibration = Calibration.from_json(write(tmp_path, calibration_contract()))
-    broken = Calibration(**{**vars(calibration), "c_r_over_c_d_lsq": math.nan})
+    broken = Calibration(**{**vars(calibration), "c_r_over_c_d": math.nan})
     out = tmp_path / "out.json"
-    with pytest.raises(InputError, match="c_r_over_c_d_lsq: expected a finite number"):
+    with pytest.raises(InputError, match="c_r_over_c_d: expected a finite number"):
         broken.to_json(out)
     assert not out.exists()
 
@@ -115,7 +114,8 @@ def test_each_fit_states_its_rule_and_has_its_intervals(tmp_path):
             assert interval.lower <= fit.c_r_over_c_d <= interval.upper
         assert len(fit.c_d) == len(calibration.rows)
     assert calibration.fit("mach_table").c_r_over_c_d == 0.8
-    assert calibration.fits["subsonic"].c_r_over_c_d == calibration.c_r_over_c_d_lsq
+    assert calibration.lsq is calibration.fits["subsonic"]  # the top-level rule's fit, not a copy
+    assert calibration.lsq.c_r_over_c_d == 0.75
 
 
 @pytest.mark.parametrize(("change", "key", "message"), [

@@ -380,14 +380,9 @@ def test_copula_gives_scipy_stats_bits():
 
 
 def test_the_default_chunk_is_one_row_group_of_the_cases_file():
-    """simulate's default chunk (params.yaml and SimulationSettings) is one row group of
-    the cases file as the sample stage writes it (a block of the design): a chunk then
-    reads one group, from a memory map, without a copy."""
-    from pathlib import Path
+    """simulate's chunk (params.yaml, its one home) is one row group of the cases file as
+    the sample stage writes it (a block of the design): a chunk then reads one group, from
+    a memory map, without a copy."""
+    from tests.fixtures_params import shipped
 
-    from pipeline.montecarlo.simulate import SimulationSettings
-    from pipeline.params import load_params
-
-    root = Path(__file__).resolve().parents[2]
-    assert load_params(root / "params.yaml", "simulate")["chunk_size"] == SimulationSettings.chunk_size
-    assert SimulationSettings.chunk_size == BLOCK_SIZE
+    assert shipped("simulate")["chunk_size"] == BLOCK_SIZE

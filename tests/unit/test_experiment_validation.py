@@ -16,6 +16,9 @@ from pipeline.experiments.validation import check_case_count
 from pipeline.model import PAPER_C_R_OVER_C_D
 from tests.fixtures_calibration import calibration_contract
 from tests.fixtures_model_form import MODEL_FORM_FIXTURE
+from tests.fixtures_params import ROOT
+
+COMPARISON = ROOT / "metrics" / "comparison.json"
 
 BASE = {
     "name": "base",
@@ -41,7 +44,9 @@ def _write(tmp_path, data, name="exp.yaml"):
 
 
 def _load(tmp_path, data, calibration=None):
-    return load_experiment(_write(tmp_path, data), calibration_path=calibration or tmp_path / "none.json")
+    # the test data's ranges of the shipped compare stage: a file given, as the stages give it
+    return load_experiment(_write(tmp_path, data), calibration_path=calibration or tmp_path / "none.json",
+                           comparison_path=COMPARISON)
 
 
 def _with(path: str, value):
@@ -283,7 +288,7 @@ def test_a_missing_calibration_is_refused_naming_the_file_and_its_stage(tmp_path
     with pytest.raises(InputError, match=r"none\.json: not found \(written by the calibrate stage; needed for "
                                          r".*coefficients\.c_r_over_c_d: calibration"):
         _load(tmp_path, data)
-    with pytest.raises(InputError, match=r"no calibration file given \(written by the calibrate stage"):
+    with pytest.raises(InputError, match=r"no file given \(the one written by the calibrate stage"):
         load_experiment(_write(tmp_path, data), calibration_path=None)
 
 
@@ -316,9 +321,9 @@ def test_calibration_file_problems(tmp_path):
     data = _with("coefficients.c_r_over_c_d", "calibration")
     bad = tmp_path / "calibration.json"
     contract = calibration_contract()
-    del contract["c_r_over_c_d_lsq"]
+    del contract["fits"]["subsonic"]["c_r_over_c_d"]
     bad.write_text(json.dumps(contract))
-    with pytest.raises(InputError, match=r"calibration\.json: c_r_over_c_d_lsq: missing required field"):
+    with pytest.raises(InputError, match=r"calibration\.json: fits\.subsonic\.c_r_over_c_d: missing required field"):
         _load(tmp_path, data, bad)
     bad.write_text(json.dumps(calibration_contract(c_r_over_c_d_lsq=-1)))
     with pytest.raises(InputError, match="expected a positive number"):
@@ -329,7 +334,8 @@ def test_calibration_file_problems(tmp_path):
     # No interval (NaN written as null), or one upside down: refused, never sampled as a constant.
     for interval in (None, [0.95, 0.85]):
         bad.write_text(json.dumps(calibration_contract(c_r_over_c_d_lsq=0.9, c_r_over_c_d_lsq_ci95=interval)))
-        with pytest.raises(InputError, match=r"calibration\.json: c_r_over_c_d_lsq_ci95: expected \[lower, upper\]"):
+        with pytest.raises(InputError, match=r"calibration\.json: fits\.subsonic\.c_r_over_c_d_ci95: "
+                                             r"expected \[lower, upper\]"):
             _load(tmp_path, data, bad)
         bad.write_text(json.dumps(calibration_contract(mach_table={"c_r_over_c_d_ci95": interval})))
         with pytest.raises(InputError, match=r"calibration\.json: fits\.mach_table\.c_r_over_c_d_ci95: "

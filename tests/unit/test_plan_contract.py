@@ -12,10 +12,11 @@ from pipeline.cli import main
 from pipeline.contracts import cases_digest, check_results_match_cases
 from pipeline.errors import InputError
 from tests.fixtures_model_form import MODEL_FORM_FIXTURE
+from tests.fixtures_params import params_text
 
 ROOT = Path(__file__).resolve().parents[2]
-PARAMS = ("simulate:\n  chunk_size: 512\n  band_points: 21\n  band_points_normalized: 11\n"
-          "  band_bins: 50\n  n_highest: 2\n  n_random: 2\n  history_points: 11\n")
+PARAMS = params_text(simulate={"chunk_size": 512, "band_points": 21, "band_points_normalized": 11, "band_bins": 50,
+                               "n_highest": 2, "n_random": 2, "history_points": 11})
 
 
 def _sample(out: Path, seed: int) -> None:

@@ -10,6 +10,7 @@ import pytest
 from pipeline.cli import main
 from pipeline.montecarlo.sobol import sobol_indices
 from tests.fixtures_model_form import MODEL_FORM_FIXTURE
+from tests.fixtures_params import params_text
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -60,7 +61,7 @@ def test_failed_runs_give_no_indices_rather_than_biased_ones():
 @pytest.mark.slow
 def test_stage_on_the_default_experiment(tmp_path):
     params = tmp_path / "params.yaml"
-    params.write_text("sobol:\n  n_base: 128\n")
+    params.write_text(params_text(sobol={"n_base": 128}))
     out = tmp_path / "sobol.json"
     assert main(["sobol", "--experiment", str(ROOT / "experiments/default.yaml"), "--params",
                  str(params), "--out", str(out), "--calibration", str(tmp_path / "none.json"),
