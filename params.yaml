@@ -58,7 +58,8 @@ calibration:
   froude: 100.0
   x0: 4.285714285714286
   r0: 0.25
-  bounds: [0.56, 2.5]           # C_R/C_D search range (the canopy stays open above ~0.538)
+  bounds: [0.56, 2.5]           # C_R/C_D search range: open above 1/(2 cos theta) = 0.538 (Eq. 9 at
+                                # steady state, x0 1.5/0.35); at 0.56 every Table 1 DGB point opens by t* 1e4
   level: 0.95
   profile_method: f             # f (F-based) or lr (likelihood ratio)
   n_bootstrap: 2000

@@ -73,8 +73,7 @@ from pipeline.contracts.calibration import (
 )
 from pipeline.errors import InputError
 from pipeline.analysis.inflation_time import InflationConditions, InflationTimeModel
-from pipeline.model import PAPER_B_R, PAPER_B_X, PAPER_C_R_OVER_C_D, PAPER_FROUDE, PAPER_R0, PAPER_X0
-from pipeline.model.inputs import PAPER_RP_OVER_D0
+from pipeline.model import PAPER_C_R_OVER_C_D
 from pipeline.params import load_params, settings_from_params
 from pipeline.stats.fitting import (
     LeastSquaresFit,
@@ -88,11 +87,6 @@ from pipeline.stats.fitting import (
     weighted_rss,
 )
 
-#: Search range of C_R / C_D [-]. The canopy can stay open only above
-#: C_R / C_D = 1 / (2 cos theta) at full inflation, 0.538 for x0 = 1.5 / 0.35 [1]
-#: (Eq. 9 at steady state); at 0.56 every Table 1 DGB point still opens within t* = 1e4,
-#: and 2.5 gives t_i* far below every measured time.
-DEFAULT_BOUNDS: tuple[float, float] = (0.56, 2.5)
 
 @dataclass(frozen=True)
 class CalibrationSettings:
@@ -117,27 +111,29 @@ class CalibrationSettings:
         its own rows (:func:`type_calibrations`); 3, so that the fit's own scatter has 2
         degrees of freedom (with 2 rows the F(1, 1) profile interval is useless, with 1
         there is no scatter at all).
+
+    No defaults: params.yaml is the one home of every value (a missing key is refused).
     """
 
-    parachute_type: str = "disk_gap_band"
-    anchor_source: str = "table1"
-    anchor_row: int = 8
-    c_d: float | None = None
-    subsonic_mach: float = 0.0
-    rp_over_d0: float = PAPER_RP_OVER_D0
-    k_c_over_k_p: float = 0.5
-    b_x: float = PAPER_B_X
-    b_r: float = PAPER_B_R
-    froude: float = PAPER_FROUDE
-    x0: float = PAPER_X0
-    r0: float = PAPER_R0
-    bounds: tuple[float, float] = DEFAULT_BOUNDS
-    level: float = 0.95
-    profile_method: str = "f"
-    n_bootstrap: int = 2000
-    seed: int = 19740601
-    b_r_trade: tuple[float, ...] = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
-    min_time_tests: int = 3
+    parachute_type: str
+    anchor_source: str
+    anchor_row: int
+    c_d: float | None
+    subsonic_mach: float
+    rp_over_d0: float
+    k_c_over_k_p: float
+    b_x: float
+    b_r: float
+    froude: float
+    x0: float
+    r0: float
+    bounds: tuple[float, float]
+    level: float
+    profile_method: str
+    n_bootstrap: int
+    seed: int
+    b_r_trade: tuple[float, ...]
+    min_time_tests: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> CalibrationSettings:

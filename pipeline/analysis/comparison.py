@@ -87,9 +87,9 @@ class CompareSettings:
     missing_mach : Mach number for rows without one [-]; None to leave their
         ``mach_c_d`` prediction out.
     subsonic_mach : Mach number of the subsonic C_D of each type [-].
-    k_sigma : the multiple of the residual standard deviation in the model-form factor.
+    k_sigma : the multiple of the residual standard deviation in the symmetric band factor.
     k_t_split : k_t dividing the low- and high-k_t force factors [-].
-    basis_type : parachute type whose residuals set the model-form factor.
+    basis_type : parachute type whose residuals set the symmetric band factor.
     k_p_min, k_p_max, n_k_p : the Fig. 4/5 curve's k_p range and size [-].
     k_t_min, k_t_max, n_k_t : the Fig. 6 curves' k_t range and size [-].
     fig6_machs : Mach numbers of the Fig. 6 curves [-] (C_D from the ``fig6_type`` table).
@@ -101,26 +101,28 @@ class CompareSettings:
     reconstruction_bounds : search range of a test's reconstructed C_R / C_D [-]; the
         canopy stays open only above C_R / C_D ~ 0.538 (Eq. 9 at steady state).
     price_of_evidence_max_tests : the largest number of tests of ``price_of_evidence``.
+
+    No defaults: params.yaml is the one home of every value (a missing key is refused).
     """
 
-    missing_k_p: float | None = 0.09
-    missing_mach: float | None = 0.0
-    subsonic_mach: float = 0.0
-    k_sigma: float = 2.0
-    k_t_split: float = 10.0
-    basis_type: str = "disk_gap_band"
-    k_p_min: float = 0.05
-    k_p_max: float = 600.0
-    n_k_p: int = 81
-    k_t_min: float = 0.3
-    k_t_max: float = 2.0e5
-    n_k_t: int = 81
-    fig6_machs: tuple[float, ...] = (0.0, 1.5, 2.0, 3.0)
-    fig6_type: str = "disk_gap_band"
-    fig6_k_p_over_k_t: float | None = None
-    min_force_tests: int = 3
-    reconstruction_bounds: tuple[float, float] = (0.545, 5.0)
-    price_of_evidence_max_tests: int = 30
+    missing_k_p: float | None
+    missing_mach: float | None
+    subsonic_mach: float
+    k_sigma: float
+    k_t_split: float
+    basis_type: str
+    k_p_min: float
+    k_p_max: float
+    n_k_p: int
+    k_t_min: float
+    k_t_max: float
+    n_k_t: int
+    fig6_machs: tuple[float, ...]
+    fig6_type: str
+    fig6_k_p_over_k_t: float | None
+    min_force_tests: int
+    reconstruction_bounds: tuple[float, float]
+    price_of_evidence_max_tests: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> CompareSettings:
@@ -190,7 +192,7 @@ def run_model_rows(cases: pd.DataFrame, runnable: np.ndarray) -> pd.DataFrame:
 def predict_table(
     table: pd.DataFrame,
     calibration: Calibration,
-    settings: CompareSettings = CompareSettings(),
+    settings: CompareSettings,
 ) -> pd.DataFrame:
     """The model at every row of the test-data table, with both C_D choices.
 

@@ -396,7 +396,7 @@ def _pooling_block(predictions: pd.DataFrame, pooled: Mapping[str, PooledScatter
 
 
 def model_form_evidence(predictions: pd.DataFrame, calibration: Calibration,
-                        settings: cmp.CompareSettings = cmp.CompareSettings()) -> dict[str, Any]:
+                        settings: cmp.CompareSettings) -> dict[str, Any]:
     """The contents of ``metrics/model_form.json`` (its schema: docs/model_form.md).
 
     Parameters

@@ -9,31 +9,13 @@ from pathlib import Path
 import pytest
 
 from pipeline.cli import main
+from tests.fixtures_params import params_text
 from pipeline.model import inflate
 from tests.figures import assert_drawn
 
 RAW = Path(__file__).resolve().parents[2] / "data" / "raw"
 
-PARAMS = """\
-calibration:
-  parachute_type: disk_gap_band
-  anchor_source: table1
-  anchor_row: 8
-  c_d: null
-  subsonic_mach: 0.0
-  k_c_over_k_p: 0.5
-  b_x: 0.5
-  b_r: 1.0
-  froude: 100.0
-  x0: 4.285714285714286
-  r0: 0.25
-  bounds: [0.56, 2.5]
-  level: 0.95
-  profile_method: f
-  n_bootstrap: 400
-  seed: 19740601
-  b_r_trade: [0.5, 1.0, 2.0]
-"""
+PARAMS = params_text(calibration={"n_bootstrap": 400, "b_r_trade": [0.5, 1.0, 2.0]})
 
 CONTRACT_NUMBERS = ("c_r_over_c_d", "c_d_subsonic", "b_x", "b_r")
 CONTRACT_INTERVALS = ("c_r_over_c_d_ci95",)

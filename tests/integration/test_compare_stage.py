@@ -13,31 +13,12 @@ import pandas as pd
 import pytest
 
 from pipeline.cli import main
+from tests.fixtures_params import params_text
 from tests.figures import assert_drawn
 
 RAW = Path(__file__).resolve().parents[2] / "data" / "raw"
 
-PARAMS = """\
-calibration:
-  n_bootstrap: 200
-  b_r_trade: [1.0]
-compare:
-  missing_k_p: 0.09
-  missing_mach: 0.0
-  subsonic_mach: 0.0
-  k_sigma: 2.0
-  k_t_split: 10.0
-  basis_type: disk_gap_band
-  k_p_min: 0.05
-  k_p_max: 600.0
-  n_k_p: 81
-  k_t_min: 0.3
-  k_t_max: 2.0e+5
-  n_k_t: 81
-  fig6_machs: [0.0, 1.5, 2.0, 3.0]
-  fig6_type: disk_gap_band
-  fig6_k_p_over_k_t: null
-"""
+PARAMS = params_text(calibration={"n_bootstrap": 200, "b_r_trade": [1.0]}, compare={})
 
 FILES = (
     "predictions.parquet",

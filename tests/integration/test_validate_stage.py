@@ -299,7 +299,7 @@ def test_the_planet_cases_carry_the_given_density_and_mach(tmp_path):
             "parachute_mass_kg": 80.0, "forebody_mass_kg": 1000.0, "air_data": "given_density",
             "density_kg_m3": 0.0065, "velocity_m_s": 420.0, "mach": 1.75}
     base_path, base = read_base(EXPERIMENTS, "default")
-    experiment = experiment_at(test, base_path, base, ValidationSettings(n=64), "residual_factor", paths)
+    experiment = experiment_at(test, base_path, base, ValidationSettings.from_params({**yaml.safe_load(PARAMS.read_text())["validation"], "n": 64}), "residual_factor", paths)
     cases = cases_at(experiment, test)
     rp = 0.35 * 21.5
     assert np.allclose(cases["k_p"], 80.0 / (0.0065 * 4 / 3 * math.pi * rp**3), rtol=1e-12)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from pipeline.analysis.calibration import DEFAULT_BOUNDS, CalibrationSettings
+from pipeline.analysis.calibration import CalibrationSettings
 from pipeline.analysis.inflation_time import InflationConditions, InflationTimeModel
 from pipeline.contracts.calibration import Calibration
 from pipeline.errors import InputError
@@ -24,6 +24,10 @@ from pipeline.stats.fitting import (
     single_point_interval,
 )
 from tests.fixtures_calibration import calibration_contract
+from tests.fixtures_params import shipped
+
+#: The search range of C_R / C_D, from its one home (params.yaml calibration.bounds).
+BOUNDS = tuple(shipped("calibration")["bounds"])
 
 # The disk-gap-band inflation-time points of the paper's Table 1 (rows 1-8): k_t as
 # printed (the wind-tunnel rows 6-8 are k_t = inf) and k_p.
@@ -107,7 +111,7 @@ def test_single_point_fit_reproduces_the_target_time():
     # The paper's fit: the ratio at which t_i* at k_p = 0.14, k_t = inf is 10 (Table 1,
     # row 8); checked by running the model once more at the root.
     model = InflationTimeModel(InflationConditions([math.inf], [0.14], C_D))
-    ratio = fit_single_point(model, math.log(10.0), DEFAULT_BOUNDS)
+    ratio = fit_single_point(model, math.log(10.0), BOUNDS)
     result = inflate(math.inf, 0.14, c_d=C_D, c_r=ratio * C_D)
     assert result.inflated
     assert result.t_inflation == pytest.approx(10.0, rel=1e-8)
@@ -117,7 +121,7 @@ def test_single_point_fit_reproduces_the_target_time():
 
 def test_least_squares_recovers_noise_free_coefficient(dgb_model):
     y = dgb_model(np.array([0.8]))[0]
-    fit = least_squares(dgb_model, y, DEFAULT_BOUNDS)
+    fit = least_squares(dgb_model, y, BOUNDS)
     assert fit.estimate == pytest.approx(0.8, abs=1e-6)
     assert fit.residual_std < 1e-6
     assert not fit.at_bound
@@ -141,8 +145,8 @@ def test_calibration_recovers_truth_and_profile_interval_covers_at_stated_rate(d
     estimates, s2, covered = [], [], 0
     for _ in range(n_sets):
         y = g + rng.normal(0.0, sigma, g.size)
-        fit = least_squares(dgb_model, y, DEFAULT_BOUNDS)
-        lo, hi = profile_interval(dgb_model, y, fit, 0.95, "f", bounds=DEFAULT_BOUNDS)
+        fit = least_squares(dgb_model, y, BOUNDS)
+        lo, hi = profile_interval(dgb_model, y, fit, 0.95, "f", bounds=BOUNDS)
         covered += lo <= truth <= hi
         estimates.append(fit.estimate)
         s2.append(fit.residual_std**2)
@@ -164,13 +168,17 @@ def test_model_cache_returns_the_same_values(dgb_model):
 
 
 def test_settings_refuse_unknown_keys_and_bad_values():
+    shipped_ = shipped("calibration")
     with pytest.raises(InputError, match="calibration.b_rr"):
-        CalibrationSettings.from_params({"b_rr": 1.0}, "p.yaml")
+        CalibrationSettings.from_params({**shipped_, "b_rr": 1.0}, "p.yaml")
     with pytest.raises(InputError, match="calibration.bounds"):
-        CalibrationSettings.from_params({"bounds": [2.0, 1.0]}, "p.yaml")
+        CalibrationSettings.from_params({**shipped_, "bounds": [2.0, 1.0]}, "p.yaml")
     with pytest.raises(InputError, match="calibration.anchor_row"):
-        CalibrationSettings.from_params({"anchor_row": 8.5}, "p.yaml")
-    settings = CalibrationSettings.from_params({"b_r_trade": [1, 2], "c_d": None}, "p.yaml")
+        CalibrationSettings.from_params({**shipped_, "anchor_row": 8.5}, "p.yaml")
+    # params.yaml is the settings' one home: a key left out is refused, not defaulted
+    with pytest.raises(InputError, match="p.yaml: calibration.bounds: required parameter missing"):
+        CalibrationSettings.from_params({k: v for k, v in shipped_.items() if k != "bounds"}, "p.yaml")
+    settings = CalibrationSettings.from_params({**shipped_, "b_r_trade": [1, 2], "c_d": None}, "p.yaml")
     assert settings.b_r_trade == (1.0, 2.0) and settings.c_d is None
 
 

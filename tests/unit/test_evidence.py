@@ -19,6 +19,11 @@ from pipeline.analysis.reconstruction import reconstruct_tests
 from pipeline.analysis.type_calibration import type_calibrations
 from pipeline.contracts.calibration import Calibration
 from pipeline.model import inflate
+from tests.fixtures_params import shipped
+
+#: The shipped settings (params.yaml, their one home).
+COMPARE = cmp.CompareSettings.from_params(shipped("compare"))
+CALIBRATION = CalibrationSettings.from_params(shipped("calibration"))
 
 X0 = 1.5 / 0.35
 
@@ -87,13 +92,13 @@ def test_a_failure_is_counted_and_named_not_dropped():
                    "fx_max": 1.0} for i, k_t in enumerate((50.0, 100.0, 200.0), start=1)]
                  + [{"row": 9, "parachute_type": "ringsail", "k_t": 80.0, "k_p": 8.0, "t_inflation": np.nan,
                      "fx_max": np.nan}])
-    predictions = cmp.predict_table(rows, calibration(disk_gap_band=0.8, ringsail=0.5))
+    predictions = cmp.predict_table(rows, calibration(disk_gap_band=0.8, ringsail=0.5), COMPARE)
     stats_ = cmp.residual_statistics(predictions)["fx_max_own_type_loo"]["ringsail"]
     assert stats_["n"] == 0 and stats_["n_failures"] == 3  # the unmeasured row is no failure
     named = cmp.failures(predictions, "own_type_loo")
     assert sorted({(f["row"], f["quantity"]) for f in named}) == [(i, q) for i in (1, 2, 3)
                                                                   for q in ("fx_max", "t_inflation")]
-    out = evidence.model_form_evidence(predictions, calibration(disk_gap_band=0.8, ringsail=0.5))
+    out = evidence.model_form_evidence(predictions, calibration(disk_gap_band=0.8, ringsail=0.5), COMPARE)
     ringsail = out["types"]["ringsail"]
     assert ringsail["design_load_available"] is False
     assert {f["row"] for f in ringsail["failures"] if f["scheme"] == "residual_factor"} == {1, 2, 3}
@@ -139,7 +144,7 @@ def _synthetic_type(ratio: float, noise: np.ndarray, kind: str = "disk_gap_band"
 def test_leave_one_out_fits_match_a_brute_force_loop_and_widen_the_scatter():
     noise = np.array([0.06, -0.04, 0.03, -0.07, 0.05, -0.02])
     rows = _synthetic_type(0.8, noise)
-    fit = type_calibrations(rows, CalibrationSettings())["disk_gap_band"]
+    fit = type_calibrations(rows, CALIBRATION)["disk_gap_band"]
     assert fit.basis == "own rows" and fit.n == noise.size
     # brute force: ln t of the model on a fine grid at each point, RSS minimised without i
     from pipeline.coefficients import projected_area_drag_coefficient
@@ -184,8 +189,8 @@ def test_each_type_is_fitted_on_its_own_rows_or_pooled_with_its_reason():
     hemisflo = _synthetic_type(1.0, np.array([0.0, 0.01]), "hemisflo")
     hemisflo["row"] += 300
     both = pd.concat([dgb, ringsail, hyperflo, hemisflo], ignore_index=True)
-    fits = type_calibrations(both, CalibrationSettings())
-    alone = type_calibrations(ringsail, CalibrationSettings())["ringsail"]
+    fits = type_calibrations(both, CALIBRATION)
+    alone = type_calibrations(ringsail, CALIBRATION)["ringsail"]
     assert fits["ringsail"].c_r_over_c_d == pytest.approx(alone.c_r_over_c_d, rel=1e-12)
     assert fits["ringsail"].c_r_over_c_d == pytest.approx(0.65, rel=0.03)
     assert fits["disk_gap_band"].c_r_over_c_d == pytest.approx(0.8, rel=0.03)
@@ -205,8 +210,8 @@ def test_too_few_force_tests_give_no_design_load():
         rows.append({"row": i, "parachute_type": "hyperflo", "k_t": k_t, "k_p": 0.1 * k_t, "t_inflation": t,
                      "fx_max": fx * (1.1 if i == 1 else 0.95)})
     cal = calibration(disk_gap_band=0.8, hyperflo=0.9)
-    predictions = cmp.predict_table(table(rows), cal)
-    block = evidence.model_form_evidence(predictions, cal)["types"]["hyperflo"]
+    predictions = cmp.predict_table(table(rows), cal, COMPARE)
+    block = evidence.model_form_evidence(predictions, cal, COMPARE)["types"]["hyperflo"]
     assert block["n_force"] == 2 and block["failures"] == []
     assert block["design_load_available"] is False
     assert block["reason"].startswith("insufficient test evidence for hyperflo: 2 finite force test(s)")
