@@ -262,8 +262,7 @@ stages:
         - data/coefficients/drag_coefficients.csv
         - data/coefficients/drag_coefficients.meta.yaml
         - metrics/calibration.json
-        - metrics/comparison.json          # test-data ranges
-        - metrics/model_form.json          # the per-type model-form evidence
+        - metrics/model_form.json          # the per-type model-form evidence (no test-data ranges: not read)
         # the stage's import closure (tests/unit/test_architecture.py holds it)
         - pipeline/__init__.py
         - pipeline/__main__.py

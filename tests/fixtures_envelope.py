@@ -188,7 +188,7 @@ def _write_testdata(root: Path) -> None:
                         "all": {"n": 9, "mean_log_ratio": 0.02, "std_log_ratio": 0.17}},
         "fx_max": {"disk_gap_band": stat, "all": stat},
         # exp(|mean| + k_sigma std) of the log ratios, as the compare stage defines it.
-        "model_form_factor": {"k_sigma": 2.0, "t_inflation": math.exp(0.02 + 2 * 0.17),
+        "symmetric_band_factor": {"k_sigma": 2.0, "t_inflation": math.exp(0.02 + 2 * 0.17),
                               "fx_max": math.exp(0.031 + 2 * 0.142)},
     }
     (root / "metrics" / "comparison.json").write_text(json.dumps(comparison))

@@ -71,7 +71,7 @@ from pipeline.contracts.calibration import (
     Interval,
     RuleFit,
 )
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.analysis.inflation_time import InflationConditions, InflationTimeModel
 from pipeline.model import PAPER_C_R_OVER_C_D
 from pipeline.params import load_params, settings_from_params
@@ -413,9 +413,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
     InputError
         The file is missing or not a Parquet file, or it lacks a column the analysis needs.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: test-data table not found (expected the Parquet file of the ingest stage)")
+    path = require_upstream(path, "ingest", "the test-data table")
     return io.read_parquet_columns(path, ("row", "source", "parachute_type", "mach", "k_t", "k_p",
                                           "t_inflation", "fx_max"))
 

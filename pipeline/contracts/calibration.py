@@ -32,13 +32,12 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from pipeline import io
 from pipeline.contracts import type_fits
 from pipeline.contracts.reader import Interval, FieldReader
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 
 #: The C_D rules a fit can be made under: ``subsonic``, the type's subsonic C_D at every
 #: point (the paper's inflation-time fit); ``mach_table``, C_D(Mach) of each point from the
@@ -115,6 +114,12 @@ class RuleFit:
         """The fit's mapping, as the file holds it."""
         return _plain(self)
 
+def _test_row(r: FieldReader) -> tuple[str, int, float, bool, float]:
+    """``source``, ``row``, ``k_t`` (null: inf), ``wind_tunnel``, ``k_p`` of a fitted test row."""
+    return (r.text("source"), r.integer("row"), r.number("k_t", positive=True, null=math.inf), r.flag("wind_tunnel"),
+            r.number("k_p", positive=True))
+
+
 @dataclass(frozen=True)
 class AnchorPoint:
     """The point of the paper-style single-point fit.
@@ -140,11 +145,7 @@ class AnchorPoint:
 
     @classmethod
     def read(cls, r: FieldReader) -> AnchorPoint:
-        return cls(
-            r.text("source"), r.integer("row"), r.number("k_t", positive=True, null=math.inf), r.flag("wind_tunnel"),
-            r.number("k_p", positive=True), r.number("t_inflation", positive=True), r.number("log_sigma"),
-            r.integer("dof"),
-        )
+        return cls(*_test_row(r), r.number("t_inflation", positive=True), r.number("log_sigma"), r.integer("dof"))
 
 
 @dataclass(frozen=True)
@@ -187,8 +188,7 @@ class CalibrationPoint:
     @classmethod
     def read(cls, r: FieldReader) -> CalibrationPoint:
         return cls(
-            r.text("source"), r.integer("row"), r.number("k_t", positive=True, null=math.inf), r.flag("wind_tunnel"),
-            r.number("k_p", positive=True), r.number("mach", null=math.nan), r.number("t_inflation", positive=True),
+            *_test_row(r), r.number("mach", null=math.nan), r.number("t_inflation", positive=True),
             r.number("t_inflation_model_lsq", positive=True), r.number("log_residual_lsq"),
             r.number("log_residual_paper", null=math.nan),
         )
@@ -367,11 +367,9 @@ class Calibration:
             The file is missing or not JSON, or a key is missing or malformed; the
             message names the file and the key.
         """
-        path = Path(path)
+        path = require_upstream(path, "calibrate")
         try:
             data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise InputError(f"{path}: calibration file not found") from None
         except (ValueError, UnicodeDecodeError) as exc:
             raise InputError(f"{path}: not valid JSON ({exc})") from None
         return cls.from_dict(data, str(path))

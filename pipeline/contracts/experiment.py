@@ -23,7 +23,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.io import read_json_object
 
 __all__ = ["EXPERIMENT_FILE", "ExperimentRecord", "read_experiment_record"]
@@ -93,9 +93,7 @@ def read_experiment_record(out_dir: str | os.PathLike) -> ExperimentRecord:
         The file is missing or not a JSON object, or ``name``, ``sampling.seed`` or a
         ``dispersions`` column is missing or invalid (the message names file and field).
     """
-    path = Path(out_dir) / EXPERIMENT_FILE
-    if not path.is_file():
-        raise InputError(f"{path}: not found (written by the sample stage: run it first)")
+    path = require_upstream(Path(out_dir) / EXPERIMENT_FILE, "sample")
     data = read_json_object(path)
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.contracts.parts import check_parquet_file, check_simulation_files, file_sha256
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.io import read_json_object
 
 __all__ = ["CASES_FILE", "MANIFEST_FILE", "PLAN_FILE", "cases_digest", "cases_entry",
@@ -43,10 +43,7 @@ def cases_digest(path: str | os.PathLike) -> str:
     InputError
         The file is missing (the message names it).
     """
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{p}: not found (run the sample stage first)")
-    return file_sha256(p)
+    return file_sha256(require_upstream(path, "sample"))
 
 
 def cases_entry(path: str | os.PathLike) -> dict[str, Any]:

@@ -48,7 +48,7 @@ from pipeline.contracts.parts import (
     read_record,
 )
 from pipeline.contracts.plan import check_results_match_cases
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
 from pipeline.model.labels import Labels
 from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
@@ -74,9 +74,7 @@ def case_count(cases_path: str | os.PathLike) -> int:
 def check_cases_file(cases_path: str | os.PathLike) -> int:
     """Number of cases; refuses a damaged file (its footer, case ids: one line saying to
     rerun sample) or one without the columns the simulation needs."""
-    path = Path(cases_path)
-    if not path.exists():
-        raise InputError(f"{path}: cases file not found (run the sample stage first)")
+    path = require_upstream(cases_path, "sample", "the simulation")
     check_parquet_file(path, first_case=0, mend="rerun sample")
     io.parquet_column_names(path, ["case_id", "k_t", "k_p"])
     return case_count(path)

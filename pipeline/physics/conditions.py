@@ -42,13 +42,10 @@ import numpy as np
 from pipeline.coefficients import case_area_drag_coefficient, drag_coefficient
 from pipeline.errors import InputError
 from pipeline.model.inputs import MODEL_INPUT_UNITS, MODEL_INPUTS, NUMERICS_INPUTS, PAPER_RP_OVER_D0
-from pipeline.physics.atmosphere import atmosphere
+from pipeline.physics.atmosphere import G0, atmosphere  # standard gravity [m/s^2], written there once
 
 if TYPE_CHECKING:  # pandas is imported by the functions on DataFrames, when they run
     import pandas as pd
-
-#: Standard gravity [m/s^2].
-G0 = 9.80665
 
 
 #: Derived columns of a dimensional case, with units.

@@ -26,11 +26,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from pipeline.coefficients import nominal_area_drag_coefficient
+from pipeline.physics.atmosphere import G0 as G0_M_S2  # standard gravity [m/s^2] (CGPM 1901), its one home
 
 __all__ = ["G0_M_S2", "LOAD_FACTOR_INPUTS", "LOAD_FACTOR_RESULTS", "load_factor_columns"]
 
-#: Standard gravity [m/s^2] (CGPM 1901).
-G0_M_S2 = 9.80665
 #: Case columns the load factors need besides ``dynamic_pressure_Pa``: D_0 [m], the drag
 #: table's C_D at the case's Mach number on the table's area basis [-], the payload's mass [kg].
 LOAD_FACTOR_INPUTS = ["d0_m", "c_d_table", "forebody_mass_kg"]

@@ -21,7 +21,8 @@ is refused. --calibration (the fit of the experiment's C_D rule) when the experi
 c_r_over_c_d: calibration and no model form gives it: a missing file is refused, naming
 the calibrate stage; `c_r_over_c_d: paper` takes the paper's 0.77 (fitted under the
 subsonic C_D) by name. --comparison (compare's metrics): the calibrating tests' input
-ranges, against which every case is flagged outside_data_range / outside_data_inputs.
+ranges, against which every case is flagged outside_data_range / outside_data_inputs (a
+missing file is refused, naming the compare stage).
 Validates the whole experiment first: a malformed one writes nothing and exits 2 (every
 missing required field named in one line). Any n >= 1 is sampled: an n below the cases
 the design load needs (its 99.865 %/90 % order-statistic limit: 1705) is a quick study,

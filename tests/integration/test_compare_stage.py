@@ -93,14 +93,14 @@ def test_metrics_structure(metrics, predictions):
             assert block["all"]["n"] == int(np.isfinite(predictions[f"log_ratio_{q}_{choice}"]).sum())
             assert set(block["disk_gap_band"]) == {"n", "mean_log_ratio", "std_log_ratio", "n_failures"}
     for key in ("t_inflation", "fx_max"):
-        assert math.isfinite(metrics["model_form_factor"][key]) and metrics["model_form_factor"][key] > 1
+        assert math.isfinite(metrics["symmetric_band_factor"][key]) and metrics["symmetric_band_factor"][key] > 1
 
 
-def test_model_form_factor_follows_its_definition(metrics, predictions):
+def test_symmetric_band_factor_follows_its_definition(metrics, predictions):
     dgb = predictions[predictions["parachute_type"] == "disk_gap_band"]
     r = dgb["log_ratio_t_inflation_subsonic_c_d"].dropna().to_numpy()
     expected = math.exp(abs(r.mean()) + 2.0 * r.std(ddof=1))
-    assert metrics["model_form_factor"]["t_inflation"] == pytest.approx(expected, rel=1e-12)
+    assert metrics["symmetric_band_factor"]["t_inflation"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_fig4_curve_is_close_to_the_dgb_points(run_dir, predictions, metrics):

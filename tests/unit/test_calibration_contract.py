@@ -74,7 +74,7 @@ def test_null_stands_for_infinity_only_where_the_file_may_hold_one(tmp_path):
 
 
 def test_file_and_json_problems(tmp_path):
-    with pytest.raises(InputError, match="missing.json: calibration file not found"):
+    with pytest.raises(InputError, match=r"missing.json: not found \(written by the calibrate stage\)"):
         Calibration.from_json(tmp_path / "missing.json")
     path = tmp_path / "calibration.json"
     path.write_text("[1, 2]")
