@@ -193,6 +193,27 @@ def validation_tests(table: pd.DataFrame, origin: str = "table") -> pd.DataFrame
     return rows
 
 
+#: A held-out test repeats a calibrating one (no independent evidence) when a calibrating row
+#: of its type lies within this relative diameter and this Mach number of it.
+REPEAT_D0_RELATIVE = 0.02
+REPEAT_MACH = 0.05
+
+
+def repeated_calibrating_rows(tests: pd.DataFrame, table: pd.DataFrame) -> list[str]:
+    """For each held-out test, the calibrating rows it repeats ("table1 row 1"; "" for an
+    independent test): same parachute type, D0 within :data:`REPEAT_D0_RELATIVE` and Mach
+    within :data:`REPEAT_MACH`. A repeat is predicted and shown, but it is not counted as
+    independent evidence (``n_independent`` of the validate stage's metrics)."""
+    calibrating = table[table["role"].astype(str) == "calibrate"] if "role" in table.columns else table.iloc[0:0]
+    out = []
+    for test in tests.to_dict("records"):
+        same = calibrating[(calibrating["parachute_type"] == test["parachute_type"])
+                           & ((calibrating["d0_m"] / test["d0_m"] - 1.0).abs() < REPEAT_D0_RELATIVE)
+                           & ((calibrating["mach"] - test["mach"]).abs() < REPEAT_MACH)]
+        out.append(", ".join(f"{s} row {int(r)}" for s, r in zip(same["source"], same["row"])))
+    return out
+
+
 def read_base(experiments_dir: str | os.PathLike, name: str, origin: str = "params") -> tuple[Path, dict]:
     """The base experiment's file and its parsed content.
 
@@ -438,7 +459,9 @@ def run_validation(
     run = ModelRun.from_params(params_path)
     base_path, base = read_base(experiments_dir, settings.base_experiment, origin)
     document = read_model_form(model_form_path, "the validate stage: each test's model form")
-    tests = validation_tests(read_table(table_path), str(table_path))
+    ingested = read_table(table_path)
+    tests = validation_tests(ingested, str(table_path))
+    tests["repeats_calibrating"] = repeated_calibrating_rows(tests, ingested)
     paths = {"calibration": calibration_path, "comparison": comparison_path, "model_form": model_form_path}
     predictions, forms = [], {}
     for test in tests.to_dict("records"):
@@ -470,5 +493,5 @@ def run_validation(
         f"{scheme}: {m['force']['coverage']['n_below_p99_865']}/{m['force']['n']} forces and "
         f"{m['time']['coverage']['n_below_p99_865']}/{m['time']['n']} times below P99.865"
         for scheme, m in metrics["schemes"].items())
-    return (f"validate: {metrics['n']} tests ({metrics['n_no_prediction']} without a prediction: insufficient "
+    return (f"validate: {metrics['n']} tests, {metrics['n_independent']} independent of the calibration ({metrics['n_no_prediction']} without a prediction: insufficient "
             f"evidence); {cover} ({settings.n} cases each, base {settings.base_experiment}) -> {out}, {metrics_path}")

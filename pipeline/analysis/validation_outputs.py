@@ -27,7 +27,7 @@ PREDICTED = "predicted"
 
 #: Columns of validation.parquet (one row per test and scheme), with units.
 VALIDATION_UNITS: dict[str, str] = {
-    "source": "", "row": "1", "reference": "", "parachute_type": "", "air_data": "",
+    "source": "", "row": "1", "reference": "", "repeats_calibrating": "", "parachute_type": "", "air_data": "",
     "d0_m": "m", "mach": "1", "density_kg_m3": "kg/m^3", "velocity_m_s": "m/s",
     "dynamic_pressure_Pa": "Pa", "sp_m2": "m^2", "k_t": "1", "k_p": "1",
     "scheme": "", "prediction": "",
@@ -62,7 +62,7 @@ def validation_table(tests: pd.DataFrame, predictions: list[list[dict[str, Any]]
             out["log_ratio_nominal" if quantity == "force" else "log_ratio_nominal_time"] = np.log(nominal / value)
             out["below_p99_865" if quantity == "force" else "time_below_p99_865"] = value < upper
             out[f"width_{quantity}"] = upper / value
-    for key in ("source", "reference", "parachute_type", "air_data", "scheme", "prediction", "nominal_status",
+    for key in ("source", "reference", "repeats_calibrating", "parachute_type", "air_data", "scheme", "prediction", "nominal_status",
                 "model_form_key"):
         if key in out:
             out[key] = out[key].astype(str)
@@ -103,7 +103,8 @@ def scheme_metrics(table: pd.DataFrame, scheme: str) -> dict[str, Any]:
 
 
 def validation_metrics(table: pd.DataFrame, settings_record: Mapping[str, Any]) -> dict[str, Any]:
-    """``n`` (tests), ``mean_log_ratio`` and ``std_log_ratio`` of the force's ln(nominal /
+    """``n`` (tests), ``n_independent`` (those that repeat no calibrating test),
+    ``mean_log_ratio`` and ``std_log_ratio`` of the force's ln(nominal /
     measured) (null where undefined: no test, or std of fewer than 2), per scheme its
     coverage and width (:func:`scheme_metrics`), the same per parachute type (``by_type``),
     and the settings. The top-level
@@ -114,8 +115,13 @@ def validation_metrics(table: pd.DataFrame, settings_record: Mapping[str, Any]) 
         log_ratio_statistics(np.array([]))
     schemes = {scheme: scheme_metrics(table, scheme) for scheme in SCHEMES}
     default = schemes[SCHEMES[0]]["force"]["coverage"]
+    repeats = first["repeats_calibrating"].astype(str) if "repeats_calibrating" in first else pd.Series([], dtype=str)
     return {
         "n": n,
+        # a held-out test that repeats a calibrating one is shown, not counted as evidence
+        "n_independent": int((repeats == "").sum()) if len(repeats) else n,
+        "repeats_calibrating": [f"{s} row {int(r)}: {rep}" for s, r, rep in
+                                zip(first["source"], first["row"], repeats) if rep] if len(repeats) else [],
         "n_log_ratio": statistics["n"],
         "mean_log_ratio": statistics["mean_log_ratio"],
         "std_log_ratio": statistics["std_log_ratio"],

@@ -266,9 +266,22 @@ def test_shipped_validation_tests_other_than_table1_row1_are_not_table1_tests():
     table = ingest(RAW, read_roles(REPO / "params.yaml"))
     table1 = table[table["source"] == "table1"]
     held_out = table[(table["role"] == "validate") & (table["source"] != "pepp_flight_tests")]
-    assert len(held_out) >= 2
+    assert len(held_out) >= 3
     for test in held_out.to_dict("records"):
         same = table1[(table1["parachute_type"] == test["parachute_type"])
                       & ((table1["d0_m"] / test["d0_m"] - 1.0).abs() < 0.02)
                       & ((table1["mach"] - test["mach"]).abs() < 0.05)]
         assert same.empty, (test["source"], test["row"], list(same["row"]))
+
+
+def test_validate_stage_counts_only_independent_tests():
+    """The validate stage's count of independent evidence: pepp_flight_tests repeats Table 1
+    row 1 (tests/README.md says so), the three ASPIRE flights repeat no calibrating row."""
+    from pipeline.analysis.validation import repeated_calibrating_rows, validation_tests
+
+    table = ingest(RAW, read_roles(REPO / "params.yaml"))
+    tests = validation_tests(table)
+    repeats = dict(zip(zip(tests["source"], tests["row"]), repeated_calibrating_rows(tests, table)))
+    assert repeats[("pepp_flight_tests", 1)] == "table1 row 1"
+    aspire = [v for (source, _), v in repeats.items() if source == "aspire_flight_tests"]
+    assert aspire == ["", "", ""]
