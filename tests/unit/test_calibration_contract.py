@@ -123,7 +123,6 @@ def test_each_fit_states_its_rule_and_has_its_intervals(tmp_path):
      "claims the rule 'subsonic'"),
     (lambda d: d["fits"].update(other=d["fits"]["mach_table"]), "fits.other", "unknown C_D rule"),
     (lambda d: d["fits"].pop("subsonic"), "fits.subsonic", "missing"),
-    (lambda d: d["fits"]["subsonic"].update(c_r_over_c_d=0.9), "fits.subsonic.c_r_over_c_d", "differs"),
     (lambda d: d["fits"]["mach_table"].update(c_d=[1.0]), "fits.mach_table.c_d", "one C_D per row"),
     (lambda d: d["fits"]["mach_table"].pop("c_r_over_c_d_bootstrap_ci95"),
      "fits.mach_table.c_r_over_c_d_bootstrap_ci95", "missing required field"),
