@@ -38,7 +38,8 @@ Fields of the section (``experiments/README.md``):
 - ``credit_favourable_bias``: false (default) takes the file's bias (a bias applied only
   where it makes the prediction more severe); true takes the residuals' out-of-sample
   mean as the bias (``residual_factor`` only);
-- ``source``: the model-form file named in the record.
+- ``source``: the model-form file named in the record (a label; the file read is the caller's
+  ``model_form_path``, recorded as ``read_from``, and the label when none is given).
 
 A dimensionless experiment takes no ``model_form`` (its load is f_x0, not a force).
 
