@@ -76,7 +76,8 @@ def calibration_contract(mach_table: Mapping[str, Any] | None = None, c_r_over_c
     data.update(overrides)
     if "fits" not in overrides:
         data["fits"] = {
-            "subsonic": rule_fit("subsonic", c_r_over_c_d_lsq, list(c_r_over_c_d_lsq_ci95)),
+            "subsonic": rule_fit("subsonic", c_r_over_c_d_lsq,
+                                 None if c_r_over_c_d_lsq_ci95 is None else list(c_r_over_c_d_lsq_ci95)),
             "mach_table": {**rule_fit("mach_table", 0.8, [0.76, 0.85]), **dict(mach_table or {})},
         }
     return data
