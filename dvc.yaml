@@ -12,6 +12,7 @@ stages:
       - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
       - pipeline/coefficients.py
+      - pipeline/drag_table.py
       - pipeline/model
       - pipeline/params.py
       - pipeline/physics
@@ -39,6 +40,7 @@ stages:
       - pipeline/stages/calibrate.py
       - pipeline/analysis
       - pipeline/coefficients.py
+      - pipeline/drag_table.py
       - pipeline/contracts
       - pipeline/model
       - pipeline/params.py
@@ -71,6 +73,7 @@ stages:
       - pipeline/stages/compare.py
       - pipeline/analysis
       - pipeline/coefficients.py
+      - pipeline/drag_table.py
       - pipeline/contracts
       - pipeline/model
       - pipeline/params.py
@@ -108,6 +111,7 @@ stages:
       - pipeline/io.py
       - pipeline/params.py
       - pipeline/coefficients.py
+      - pipeline/drag_table.py
       - pipeline/stages/__init__.py
       - pipeline/stages/validate.py
       - pipeline/analysis
@@ -169,6 +173,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/sample.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/experiments
         - pipeline/model
@@ -196,6 +201,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/simulate.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/model
         - pipeline/montecarlo
@@ -231,6 +237,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/envelope.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/model
         - pipeline/montecarlo
@@ -272,6 +279,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/sobol.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/experiments
         - pipeline/model
@@ -308,6 +316,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/record.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/geometry.py
         - pipeline/model
@@ -351,6 +360,7 @@ stages:
         - pipeline/stages/__init__.py
         - pipeline/stages/report.py
         - pipeline/coefficients.py
+        - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/experiments
         - pipeline/model
