@@ -72,7 +72,7 @@ compare:
   missing_k_p: 0.09             # extended-skirt rows: k_p of the same-size sea-level DGB drops (rows 9-10); null: skip
   missing_mach: 0.0
   subsonic_mach: 0.0
-  k_sigma: 2.0                  # model-form factor exp(|mean| + k_sigma std)
+  k_sigma: 2.0                  # symmetric band factor exp(|mean| + k_sigma std) (comparison.json symmetric_band_factor)
   k_t_split: 10.0
   basis_type: disk_gap_band
   k_p_min: 0.05
