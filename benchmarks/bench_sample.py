@@ -76,7 +76,7 @@ def stage_imports() -> float:
     from pipeline.cli import build_parser
 
     build_parser(only="sample")
-    from pipeline.experiments import DEFAULT_CALIBRATION_PATH  # noqa: F401  (what the stage's run imports)
+    from pipeline.stages import CALIBRATION_METRICS  # noqa: F401  (what the stage's run imports)
     from pipeline.experiments.sampling import run_sample  # noqa: F401
 
     for name in FIRST_USE_IMPORTS:

@@ -33,13 +33,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.analysis.validation import (  # noqa: E402
-    ModelRun,
     ValidationSettings,
     experiment_at,
     nominal_case,
     read_base,
 )
 from pipeline.montecarlo.evaluate import simulate_cases  # noqa: E402
+from pipeline.montecarlo.simulate import SimulationSettings, simulation_settings  # noqa: E402
 from pipeline.params import load_params  # noqa: E402
 from pipeline.physics.atmosphere import atmosphere  # noqa: E402
 from pipeline.testdata.reading import read_test_data  # noqa: E402
@@ -89,7 +89,7 @@ def varied_record(record: dict[str, str], changes: dict[str, float]) -> dict[str
 
 
 def nominal_peak_N(record: dict[str, str], folder: Path, stem: str, base_path: Path, base: dict,
-                   settings: ValidationSettings, paths: dict[str, str], run: ModelRun) -> float:
+                   settings: ValidationSettings, paths: dict[str, str], run: SimulationSettings) -> float:
     """The validate stage's nominal prediction [N] of one raw row, read by the ingest reader."""
     path = folder / f"{stem}.csv"
     columns = list(record)
@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
 
     stem = Path(args.file).stem
     settings = ValidationSettings.from_params(load_params(args.params, "validation"), args.params)
-    run = ModelRun.from_params(args.params)
+    run = simulation_settings(args.params)
     paths = {"calibration": args.calibration, "comparison": args.comparison, "model_form": args.model_form}
     base_path, base = read_base(args.experiments, settings.base_experiment, args.params)
     with open(args.file, newline="", encoding="utf-8") as handle:
