@@ -164,6 +164,10 @@ def validate_experiment(
         raise field_error(source, "", "the experiment is empty")
     if not isinstance(raw, Mapping):
         raise field_error(source, "", "expected a mapping of fields at the top level")
+    if "reefing" in raw:  # refused by name: a reefing section must never run silently unreefed
+        raise field_error(source, "reefing", "reefed openings: the reefing section is not yet modelled "
+                                             "by the kernel (docs/reefing.md); the experiment is refused "
+                                             "rather than run unreefed")
     _check_keys(raw, TOP_LEVEL, source, "")
     kind = "dimensionless" if "dimensionless" in raw else "dimensional"
     if kind == "dimensionless":
