@@ -5,6 +5,8 @@
   from an engineering-unit case to the dimensionless inputs of the inflation model.
 - :mod:`pipeline.physics.dimensional`: the model's dimensionless results back in seconds,
   newtons, metres.
+- :mod:`pipeline.physics.reefing`: reefed stages (drag-area ratio of a reefing ratio, the
+  reefed radius, the reefing line's tension); no stage uses it yet.
 """
 
 from pipeline.physics.atmosphere import ALTITUDE_RANGE_M, atmosphere
