@@ -26,6 +26,7 @@ Conventions (those of ``docs/reefing.md``):
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -145,7 +146,7 @@ def solve_staged_reference(case: dict, stages: list[tuple[float, float]], post_i
     c, y0 = case_and_start(case)
     caps = [float(r) for r, _ in stages] + [1.0]
     releases = [float(t) for _, t in stages] + [math.inf]
-    if any(b <= a for a, b in zip(caps, caps[1:-1])) or any(r > 1.0 for r in caps):
+    if any(b <= a for a, b in itertools.pairwise(caps[:-1])) or any(r > 1.0 for r in caps):
         raise ValueError("stages: reefed radii must increase and be at most 1")
     info = [{"status": "not reached", "t_start": math.nan, "t_reached": math.nan,
              "t_release": math.nan, "catch_w": math.nan, "velocity_at_release": math.nan}
@@ -173,9 +174,9 @@ def solve_staged_reference(case: dict, stages: list[tuple[float, float]], post_i
             break
         cap, release = caps[i], releases[i]
         if kind == "free":
-            events = [_event(lambda _t, s, *_: s[2] - cap, 1),
+            events = [_event(lambda _t, s, *_, cap=cap: s[2] - cap, 1),
                       _event(lambda _t, s, *_: s[2] - 0.5 * c["r0"], -1),
-                      _event(lambda _t, s, *_: _t - release, 1)]
+                      _event(lambda _t, s, *_, release=release: _t - release, 1)]
             sol = solve_ivp(derivatives, (t, t_max), y, method="DOP853", rtol=rtol, atol=atol,
                             events=events, dense_output=True, args=(c,))
             which = [k for k in range(3) if len(sol.t_events[k])]
@@ -197,9 +198,9 @@ def solve_staged_reference(case: dict, stages: list[tuple[float, float]], post_i
             info[i]["slack"] = info[i].get("slack", 0) + 1
             kind = "free"  # the line cannot push: slack from the start of the hold
         elif kind == "hold":
-            events = [_event(lambda _t, s, *_: _t - release, 1),
-                      _event(lambda _t, s, *_: hold_accelerations(s, c, cap)[3], -1),
-                      _event(lambda _t, s, *_: hold_accelerations(s, c, cap)[1], -1),
+            events = [_event(lambda _t, s, *_, release=release: _t - release, 1),
+                      _event(lambda _t, s, *_, cap=cap: hold_accelerations(s, c, cap)[3], -1),
+                      _event(lambda _t, s, *_, cap=cap: hold_accelerations(s, c, cap)[1], -1),
                       _event(lambda _t, s, *_: s[1] - stall, -1)]
             sol = solve_ivp(_hold_derivatives, (t, t_max), y, method="DOP853", rtol=rtol, atol=atol,
                             events=events, dense_output=True, args=(c, cap))

@@ -44,6 +44,7 @@ References
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -228,7 +229,7 @@ def staged_opening(stages: Sequence[DragAreaStage], d0_m: float, forebody_mass_k
         corners = [t_start + t_f, t_start + t_f + stage.overinflation_ramp_s]
         edges = sorted({t_start, *(c for c in corners if t_start < c < t_next), t_next})
         mine = []
-        for a, b in zip(edges, edges[1:]):
+        for a, b in itertools.pairwise(edges):
             sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=1e-9 * velocity_m_s,
                             dense_output=True, args=(area,))
             mine.append((a, b, sol.sol, area))
@@ -251,7 +252,7 @@ def _density_function(density_kg_m3: float | Callable[[float], float] | None,
 
         low = max(ALTITUDE_RANGE_M[0], altitude_m - _DENSITY_SPAN_M)
         high = min(ALTITUDE_RANGE_M[1], altitude_m + _DENSITY_GRID_M)
-        grid = np.linspace(low, high, int(math.ceil((high - low) / _DENSITY_GRID_M)) + 1)
+        grid = np.linspace(low, high, math.ceil((high - low) / _DENSITY_GRID_M) + 1)
         values = atmosphere(grid)[0]
         return lambda h: float(np.interp(h, grid, values))
     if callable(density_kg_m3):
@@ -276,7 +277,7 @@ def _stage_peak(pieces, rho, minimize_scalar) -> tuple[float, float, float]:
         k = int(np.argmax(values))
         t_best, f_best = grid[k], values[k]
         if 0 < k < len(grid) - 1:
-            opt = minimize_scalar(lambda tt: -_drag(tt, sol, area, rho)[0], bounds=(grid[k - 1], grid[k + 1]),
+            opt = minimize_scalar(lambda tt, sol=sol, area=area: -_drag(tt, sol, area, rho)[0], bounds=(grid[k - 1], grid[k + 1]),
                                   method="bounded", options={"xatol": 1e-10 * max(1.0, b)})
             if -opt.fun > f_best:
                 t_best, f_best = float(opt.x), -float(opt.fun)

@@ -9,8 +9,14 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pipeline.physics.reefing import line_radial_force, reefed_radius
-from tests.reference_model import (accelerations, case_and_start, derivatives, held_accelerations,
-                                   line_force, solve_continued_reference)
+from tests.reference_model import (
+    accelerations,
+    case_and_start,
+    derivatives,
+    held_accelerations,
+    line_force,
+    solve_continued_reference,
+)
 from tests.reference_reefed import at, hold_accelerations, solve_staged_reference
 
 CASES = [
