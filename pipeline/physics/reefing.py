@@ -5,7 +5,7 @@ reefing line's tension from the radial constraint force.
 A reefing line around the skirt holds the canopy at a fraction of its drag area until a
 cutter releases it. The model of [1] has one radial coordinate, r_c = R_c / R_p; a
 reefed stage stops it at the reefed radius r_r, as the continued mode's held phase stops
-it at r_c = 1 (``pipeline.model.kernel.rhs_held``), and the radial equation (Eq. 9) then
+it at r_c = 1 (the kernel's held-canopy equations), and the radial equation (Eq. 9) then
 gives the line's constraint force instead of the radial acceleration. The paper itself
 says that its single radial degree of freedom restricts it to unreefed parachutes [1]:
 this is an extension, and ``docs/reefing.md`` states what it assumes.

@@ -16,6 +16,7 @@ from tests.reference_model import (
     held_accelerations,
     line_force,
     solve_continued_reference,
+    solve_reference,
 )
 from tests.reference_reefed import at, hold_accelerations, solve_staged_reference
 
@@ -178,7 +179,7 @@ def test_the_hold_changes_the_opening():
     staged = solve_staged_reference(case, [(0.45, 20.0)])
     first = staged["stages"][0]
     assert first["status"] == "reached" and first["t_reached"] < 20.0
-    assert first["fx_peak"] < unreefed["fx_held_max"]
+    assert first["fx_peak"] < solve_reference(case)["fx_max"]
     assert first["line_peak"] > 0.0
     y_ref = unreefed["sol"](min(20.0, unreefed["t_end"]))
     assert staged["stages"][0]["velocity_at_release"] > y_ref[1]
