@@ -152,3 +152,32 @@ def test_the_default_atmosphere_is_us1976():
                          gravity_m_s2=0.0, t_end_s=1.0)
     rho = float(atmosphere(3000.0)[0])
     assert got.stages[0].peak_force_N == pytest.approx(0.5 * rho * 3600.0 * 100.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("gamma0_deg", [0.0, 30.0])
+def test_a_massless_held_canopy_of_the_inflation_model_is_the_point_mass_of_its_drag_area(gamma0_deg):
+    # two models written apart: the inflation model's tight stage held at r_r for ever
+    # (tests/reference_reefed.py, dimensionless) with no canopy mass and no apparent mass
+    # is a point mass m = k_t (4/3) rho pi R_p^3 under the drag area C_D pi R_p^2 r_r^2;
+    # in seconds and newtons (t = t* R_p / V0, F = f_x q0 S_p, Fr = V0 / sqrt(g R_p)) it
+    # must be this module's opening of that constant drag area
+    from tests.reference_reefed import at, solve_staged_reference
+
+    rho, rp, v0, g, c_d, ratio, mass = RHO, 7.0, 60.0, 9.80665, 1.4, 0.04, 900.0
+    r_r = math.sqrt(ratio)
+    unit = 4.0 / 3.0 * rho * math.pi * rp**3
+    case = {"k_t": mass / unit, "k_p": 0.0, "k_c": 0.0, "c_d": c_d, "c_r": c_d, "b_x": 0.0,
+            "froude": v0 / math.sqrt(g * rp), "gamma0": math.radians(gamma0_deg)}
+    t_end_s = 20.0
+    staged = solve_staged_reference(case, [(r_r, math.inf)], t_max=t_end_s * v0 / rp, peaks=False)
+    cds = c_d * math.pi * rp**2 * ratio
+    got = staged_opening([DragAreaStage(cds, 0.0, 1.0)], 2.0 * rp, mass, 0.0, v0, 3000.0,
+                         gamma0_deg, t_end_s=t_end_s, density_kg_m3=rho, gravity_m_s2=g)
+    q0_sp = 0.5 * rho * v0**2 * math.pi * rp**2
+    for k in range(0, len(got.history["t_s"]), 7):
+        t_s = got.history["t_s"][k]
+        y, f_x, kind = at(staged, t_s * v0 / rp)
+        assert kind == "hold"
+        assert y[1] * v0 == pytest.approx(got.history["velocity_m_s"][k], rel=1e-7)
+        assert y[4] == pytest.approx(got.history["flight_path_angle_rad"][k], rel=1e-7, abs=1e-10)
+        assert f_x * q0_sp == pytest.approx(got.history["drag_force_N"][k], rel=1e-7)
