@@ -181,3 +181,22 @@ def test_a_massless_held_canopy_of_the_inflation_model_is_the_point_mass_of_its_
         assert y[1] * v0 == pytest.approx(got.history["velocity_m_s"][k], rel=1e-7)
         assert y[4] == pytest.approx(got.history["flight_path_angle_rad"][k], rel=1e-7, abs=1e-10)
         assert f_x * q0_sp == pytest.approx(got.history["drag_force_N"][k], rel=1e-7)
+
+
+@pytest.mark.parametrize("j, mass", [(1.0, 300.0), (2.0, 300.0), (0.5, 3000.0), (1.0, 40.0), (1.0, 1e5)])
+def test_an_unreefed_fill_of_a_finite_mass_gives_pflanzs_force_reduction(j, mass):
+    # Pflanz's integration (Knacke, NWC TP 6575, section 5): no gravity, CDS (t / t_f)^j,
+    # m dV/dt = -rho V^2 CDS(t) / 2 gives V0 / V = 1 + tau^(j+1) / (A (j+1)), tau = t / t_f,
+    # A = 2 m / (rho CDS V0 t_f); the force over q0 CDS peaks at
+    # X_1 = tau*^j ((j+2) / (2j+2))^2 with tau*^(j+1) = j A (j+1) / (j+2), if tau* < 1
+    cds, n, d0, v0 = 150.0, 6.0, 20.0, 60.0
+    got = staged_opening([DragAreaStage(cds, n, j)], d0, mass, 0.0, v0, 3000.0, density_kg_m3=RHO,
+                         gravity_m_s2=0.0, t_end_s=30.0)
+    t_f = n * d0 / v0
+    a = 2.0 * mass / (RHO * cds * v0 * t_f)
+    tau_star = (j * a * (j + 1) / (j + 2)) ** (1.0 / (j + 1))
+    x1 = (tau_star**j * ((j + 2) / (2 * j + 2)) ** 2 if tau_star < 1
+          else (1.0 + 1.0 / (a * (j + 1))) ** -2)
+    stage = got.stages[0]
+    assert stage.peak_force_N / (0.5 * RHO * v0**2 * cds) == pytest.approx(x1, rel=1e-8)
+    assert stage.time_of_peak_s == pytest.approx(min(tau_star, 1.0) * t_f, rel=1e-5)
