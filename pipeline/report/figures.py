@@ -39,11 +39,38 @@ _UNITS = {"peak_force_N": (1e-3, "kN"), "peak_force_model_N": (1e-3, "kN"), "inf
           "t_inflation": (1.0, "-")}
 
 
+def plot_unit(quantity: str) -> tuple[float, str]:
+    """(factor from the quantity's SI value to the plotted one, plotted unit) of a quantity.
+
+    Known quantities first (:data:`_UNITS`), then the unit suffix of the name (``_N`` in kN,
+    ``_s`` in s); a payload load factor is in g; a name without a known unit is refused
+    rather than labelled dimensionless.
+
+    Raises
+    ------
+    KeyError
+        A quantity whose unit is not known.
+    """
+    if quantity in _UNITS:
+        return _UNITS[quantity]
+    if quantity.endswith("_N"):
+        return 1e-3, "kN"
+    if quantity.endswith("_s"):
+        return 1.0, "s"
+    if quantity.startswith("payload_load_factor"):
+        return 1.0, "g"
+    if quantity.startswith("opening_load_factor"):
+        return 1.0, "-"
+    raise KeyError(f"no unit known for the quantity {quantity!r}")
+
+
 def _title(quantity: str) -> str:
     if quantity.startswith("ln_"):
         return f"ln({_title(quantity[3:])})"
     return {"peak_force_N": "peak force", "peak_force_model_N": "peak force, model only", "fx_max": "f_x0",
-            "inflation_time_s": "inflation time", "t_inflation": "t_i*"}.get(quantity, quantity)
+            "inflation_time_s": "inflation time", "t_inflation": "t_i*", "opening_load_factor": "C_x",
+            "opening_load_factor_model": "C_x, model only", "payload_load_factor": "payload load",
+            "payload_load_factor_model": "payload load, model only"}.get(quantity, quantity)
 
 
 def _pyplot():
@@ -391,7 +418,7 @@ def _convergence_panel(ax, f: pd.DataFrame, quantity: str) -> None:
     n = f["n_cases"].to_numpy(dtype=float)
     est = f["estimate"].to_numpy(dtype=float)
     lo, hi = f["ci_lo"].to_numpy(dtype=float), f["ci_hi"].to_numpy(dtype=float)
-    scale, unit = _UNITS.get(quantity, (1.0, "-"))
+    scale, unit = plot_unit(quantity)
     closed = np.isfinite(lo) & np.isfinite(hi)
     ax.fill_between(n, lo * scale, hi * scale, where=closed, color="tab:blue", alpha=0.2, linewidth=0,
                     label="95 % CI (order statistics)")

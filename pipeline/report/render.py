@@ -14,6 +14,7 @@ from pipeline.contracts.calibration import Calibration
 from pipeline.io import read_json_object
 from pipeline.outputs.folder import OutputFolder, load_output_folder
 from pipeline.outputs.summary import SIG, design_load_statement, format_sig
+from pipeline.report.answer import answer_section
 from pipeline.report.evidence import evidence_section
 from pipeline.report.figures import MIN_COUNT_P99_865, make_figures
 from pipeline.report.sections import (
@@ -103,8 +104,8 @@ def _figure_sections(folder: OutputFolder, figs: Mapping[str, str]) -> list[str]
                 "above a value, log scale) with the percentiles and 99.865 % / 90 % tolerance limits "
                 "marked. A fitted normal or lognormal curve is drawn only where its moments exist (a load "
                 "with a log-Student-t model-form factor has no normal fit, and a lognormal one only for "
-                "more than 2 degrees of freedom), labelled with the test of its upper tail.", "",
-                f"![Peak force distribution](figures/{figs['distribution']})", ""]
+                "more than 2 degrees of freedom), labelled with the test of its upper tail. The figure is on the "
+                "first page ([The answer on one page](#the-answer-on-one-page)).", ""]
     if "bands" in figs:
         out += ["## Force-history envelope", "",
                 "Percentile bands of the opening force at each time over the inflated cases (envelope.parquet): "
@@ -177,6 +178,7 @@ def render_report(
         out += [str(exp["description"]).strip(), ""]
     calibration = read_calibration(metrics_dir)
     evidence = read_evidence(metrics_dir, exp)
+    out += answer_section(folder, figs, evidence["validation.json"])
     out += ["## Design load", "", design_load_statement(folder.envelope), ""]
     out += evidence_section(exp, folder.envelope, evidence["model_form.json"], evidence["validation.json"])
     out += inputs_section(folder)

@@ -14,6 +14,7 @@ from pipeline.model.api import STATUS_MEANINGS
 from pipeline.physics.model_form import FACTORED_QUANTITY
 from pipeline.outputs.folder import (
     BAND_QUANTITY_LABELS,
+    BAND_QUANTITY_UNITS,
     FACTORED_BANDS_ABSENT,
     OutputFolder,
     has_factored_bands,
@@ -52,12 +53,13 @@ def _dispersion_lines(dispersed: pd.DataFrame, sampled: bool) -> list[str]:
     header = ["input", "unit", "distribution", "parameters", "mean", "std"]
     if sampled:
         header += ["sampled mean", "sampled min", "sampled max"]
+    header.append("source")
     rows = []
     for r in dispersed.itertuples():
         row = [f"`{r.input}`", r.unit, r.distribution, r.parameters, format_sig(r.mean), format_sig(r.std)]
         if sampled:
             row += [format_sig(r.sampled_mean), format_sig(r.sampled_min), format_sig(r.sampled_max)]
-        rows.append(row)
+        rows.append(row + [r.reference.replace("|", "/")])
     return [markdown_table(header, rows), ""]
 
 
@@ -69,7 +71,8 @@ def inputs_section(folder: OutputFolder) -> list[str]:
     sampling = exp.get("sampling") or {}
     if sampling:
         out.append(f"Sampling: **{sampling.get('method', '?')}**, n = {sampling.get('n', '?')}, "
-                   f"seed {sampling.get('seed', '?')}. Dispersion parameters are in the input's unit.")
+                   f"seed {sampling.get('seed', '?')}. Dispersion parameters are in the input's unit; the source "
+                   "of each dispersion is its `reference` in the experiment (— where it gives none).")
         out.append("")
     out += _dispersion_lines(dispersed, folder.cases is not None)
     corr = exp.get("correlations") or []
@@ -254,18 +257,19 @@ def convergence_section(folder: OutputFolder, figs: Mapping[str, str]) -> list[s
     return out
 
 
+#: What each C_R / C_D of calibration.json is, in the table of the Table 1 section.
+_CALIBRATION_ROWS = (("c_r_over_c_d", "calibrated"), ("c_r_over_c_d_lsq", "least squares"))
+
+
 def _calibration_lines(calibration: Mapping) -> list[str]:
-    parts = []
-    for key in ("c_r_over_c_d", "c_r_over_c_d_lsq"):
-        if key in calibration:
-            parts.append(f"`{key}` = {format_sig(calibration[key])}, 95 % interval "
-                         f"{interval_text(calibration.get(key + '_ci95'))}")
-    for rule, fit in (calibration.get("fits") or {}).items():
-        parts.append(f"least squares under the C_D rule `{rule}` (`fits.{rule}`) = "
-                     f"{format_sig(fit.get('c_r_over_c_d'))}, 95 % interval {interval_text(fit.get('c_r_over_c_d_ci95'))}")
-    if not parts:
+    rows = [[what, f"`{key}`", format_sig(calibration[key]), interval_text(calibration.get(key + "_ci95"))]
+            for key, what in _CALIBRATION_ROWS if key in calibration]
+    rows += [[f"least squares, C_D rule `{rule}`", f"`fits.{rule}`", format_sig(fit.get("c_r_over_c_d")),
+              interval_text(fit.get("c_r_over_c_d_ci95"))] for rule, fit in (calibration.get("fits") or {}).items()]
+    if not rows:
         return []
-    return ["C_R / C_D fitted to the test data (`metrics/calibration.json`): " + "; ".join(parts) + ". "
+    return ["C_R / C_D fitted to the test data (`metrics/calibration.json`):", "",
+            markdown_table(["fit", "key", "C_R / C_D [-]", "95 % interval"], rows, ["---", "---", "--:", "--:"]), "",
             "The Monte Carlo applies C_D(Mach) (`mach_table`): under the `residual_factor` scheme with the "
             "type's own fit (`by_type`), under the `reconstruction` scheme with C_R / C_D drawn per case from "
             "the type's reconstructed tests (the evidence section); `experiment.json` records which.", ""]
@@ -307,21 +311,33 @@ def bands_kind_note(bands: pd.DataFrame | None) -> str:
                    "design load is more than ten times the median (a heavy-tailed factor).")
 
 
+#: envelope.parquet's axes in words.
+_BAND_AXIS_WORDS = {"t_star": "t*", "time_s": "time", "t_normalized": "t / t_i"}
+
+
+def _band_words(quantity: str) -> str:
+    """A quantity of envelope.parquet in words: what it is, the model alone or with model form."""
+    what = "f_x" if quantity == "f_x" else "the force"
+    return f"{what} ({BAND_QUANTITY_LABELS.get(quantity, quantity)})"
+
+
 def bin_note(bands: pd.DataFrame) -> str:
     """A sentence on the bands' histogram bin widths (their accuracy), if envelope.parquet has them."""
     if bands is None or "bin_width" not in bands or bands.empty:
         return ""
     parts, gaps = [], []
-    for (axis, quantity), f in bands.groupby(["axis", "quantity"], sort=False):
+    for (axis_name, quantity_name), f in bands.groupby(["axis", "quantity"], sort=False):
+        axis, quantity = _BAND_AXIS_WORDS.get(axis_name, axis_name), _band_words(quantity_name)
         relative = f["relative_accuracy"].to_numpy(dtype=float) if "relative_accuracy" in f else np.array([np.nan])
         if np.isfinite(relative).any():
             parts.append(f"{quantity} over {axis}: within {format_sig(100 * float(np.nanmax(relative)), 2)} % "
                          "of the value")
         else:
             w = float(np.nanmax(f["bin_width"].to_numpy(dtype=float)))
-            parts.append(f"{quantity} over {axis}: {format_sig(w, 2)}{' N' if quantity == 'force_N' else ''}")
+            parts.append(f"{quantity} over {axis}: within {format_sig(w, 2)}"
+                         f"{' N' if BAND_QUANTITY_UNITS.get(quantity_name) == 'N' else ''}")
         for column, side in (("overflow", "above"), ("underflow", "below")):
-            if column in f and quantity == FACTORED_QUANTITY and (f[column].to_numpy() > 0).any():
+            if column in f and quantity_name == FACTORED_QUANTITY and (f[column].to_numpy() > 0).any():
                 gaps.append(f"{quantity} over {axis}: up to {int(f[column].max())} cases {side}")
     note = (" The bands come from fixed-bin histograms: each percentile is within one bin of the "
             "sample percentile (" + "; ".join(parts) + ").")

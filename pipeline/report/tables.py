@@ -28,9 +28,11 @@ from pipeline.stats.keys import (
     tolerance_key,
 )
 
-__all__ = ["dispersion_table", "envelope_rows", "envelope_table", "walk"]
+__all__ = ["NO_REFERENCE", "dispersion_table", "envelope_rows", "envelope_table", "walk"]
 
-_NOT_PARAMETERS = ("column", "unit", "path")
+_NOT_PARAMETERS = ("column", "unit", "path", "reference")
+#: What the inputs table prints for a dispersion without a ``reference`` (its source).
+NO_REFERENCE = "—"
 _SKIP_SECTIONS = {"name", "description", "kind", "source", "sampling", "numerics", "correlations",
                   "calibration", "notes", "dispersions", "model_form", "data_domain"}
 _SUMMARY_ROWS = (("successful cases", "n"), ("failed cases", "n_failed"), ("failure fraction", "failure_fraction"),
@@ -89,8 +91,9 @@ def _params_text(spec: Mapping) -> str:
 
 
 def _dispersed_row(path: str, value: Mapping, column: str | None, unit: str, meaning: str,
-                   cases: pd.DataFrame | None) -> dict[str, Any]:
+                   cases: pd.DataFrame | None, reference: Any = None) -> dict[str, Any]:
     column = str(value.get("column") or column or "") or None
+    reference = value.get("reference") or reference
     value = {k: v for k, v in value.items() if k not in _NOT_PARAMETERS}
     try:
         dist = parse_distribution(value, path)
@@ -106,6 +109,7 @@ def _dispersed_row(path: str, value: Mapping, column: str | None, unit: str, mea
         "sampled_min": sampled.min() if sampled is not None else math.nan,
         "sampled_max": sampled.max() if sampled is not None else math.nan,
         "meaning": meaning,
+        "reference": str(reference).strip() if reference else NO_REFERENCE,
     }
 
 
@@ -125,10 +129,14 @@ def dispersion_table(experiment: Mapping, cases: pd.DataFrame | None = None) -> 
     -------
     (pandas.DataFrame, pandas.DataFrame)
         Dispersed inputs (``input``, ``unit``, ``distribution``, ``parameters``, ``mean``,
-        ``std``, ``sampled_mean``, ``sampled_min``, ``sampled_max``, ``meaning``) and
+        ``std``, ``sampled_mean``, ``sampled_min``, ``sampled_max``, ``meaning``,
+        ``reference``: the dispersion's ``reference`` key, its source, or
+        :data:`NO_REFERENCE`) and
         constants (``input``, ``unit``, ``value``, ``meaning``).
     """
     leaves = walk({k: v for k, v in experiment.items() if k not in _SKIP_SECTIONS})
+    # The nested copy of a dispersion may carry its reference where the flat one does not.
+    nested_references = {p: v.get("reference") for p, v in leaves if isinstance(v, Mapping)}
     extra = experiment.get("dispersions")
     if isinstance(extra, Mapping):
         # The flat list is authoritative (it names each input's column); the nested copy
@@ -139,7 +147,7 @@ def dispersion_table(experiment: Mapping, cases: pd.DataFrame | None = None) -> 
     for path, value in leaves:
         column, unit, meaning = _field_info(path)
         if isinstance(value, Mapping) and "dist" in value:
-            dispersed.append(_dispersed_row(path, value, column, unit, meaning, cases))
+            dispersed.append(_dispersed_row(path, value, column, unit, meaning, cases, nested_references.get(path)))
         else:
             constants.append({"input": path, "unit": unit, "value": value, "meaning": meaning})
     return pd.DataFrame(dispersed), pd.DataFrame(constants)

@@ -143,7 +143,8 @@ def test_optional_sections(report):
     calibration = json.loads((info["dir"].parent.parent / "metrics" / "calibration.json").read_text())
     section = _section(text, "The model against the paper's Table 1")
     # the disk-gap-band's fit under both C_D rules, and the paper's figures; no flattened dump
-    assert f"`c_r_over_c_d` = {format_sig(calibration['c_r_over_c_d'])}" in section
+    assert f"| calibrated | `c_r_over_c_d` | {format_sig(calibration['c_r_over_c_d'])} |" in section
+    assert re.search(r"`[a-z_]+` = [-0-9.]+[;,]", text) is None  # no key = value runs
     assert "fig4_dgb_inflation_time.png" in section
     assert "model_form_factor" not in text and "k_t_regimes" not in text and "data_domain" not in text
     assert "Sobol'" in _section(text, "Sensitivity")
