@@ -15,8 +15,11 @@ from pipeline.stats.keys import format_level, percentile_key
 __all__ = [
     "AXES",
     "BAND_STYLE",
+    "FOREBODY_LABEL_ROOM",
     "LEGEND_HEADROOM",
     "TIMELINE",
+    "Y_AXIS",
+    "view_title",
     "Axis",
     "axis_extents",
     "band_ranges",
@@ -70,12 +73,44 @@ BAND_STYLE: dict[str, tuple[str, tuple[int, int, int, int], float]] = {
 }
 #: Top of an envelope view over its largest band value: the legend sits in the room above.
 LEGEND_HEADROOM = 1.6
+#: Right edge of the canopy view ahead of the forebody [R_p]: room for its label.
+FOREBODY_LABEL_ROOM = 2.4
+#: The vertical axis of each plotted quantity, as the views' titles name it (rerun 0.41's
+#: ScalarAxis has a range and a zoom lock but no label: the title carries it).
+Y_AXIS: dict[str, str] = {
+    "f_x": "f_x = F/(q0 S_p) [-]",
+    "force_N": "force [N]",
+    "force_factored_N": "force [N]",
+    "log10_force_factored_N": "log10(force [N])",
+    "r_c": "r_c = R_c / R_p [-]",
+}
+
+
+def view_title(quantity: str, what: str, axis: Axis | None = None) -> str:
+    """A plot's title: its vertical axis (quantity and unit) first, then what it shows and x.
+
+    Parameters
+    ----------
+    quantity : str
+        A key of :data:`Y_AXIS`.
+    what : str
+        What the lines are (``"envelope, model alone"``, ...).
+    axis : Axis, optional
+        The horizontal axis; None where the view is too narrow to name it (its tab does).
+
+    Returns
+    -------
+    str
+        ``"y: <quantity [unit]> · <what>"``, then ``" · x: <axis label>"`` if ``axis``.
+    """
+    return f"y: {Y_AXIS[quantity]} · {what}" + (f" · x: {axis.label}" if axis is not None else "")
 
 
 def _bounds(x0: float, scale: float):
     import rerun.blueprint as rrb
 
-    return rrb.VisualBounds2D(x_range=[-(x0 + 0.4) * scale, 0.8 * scale],
+    # Room on the right for the forebody's label, centred on its flight-direction arrow.
+    return rrb.VisualBounds2D(x_range=[-(x0 + 0.4) * scale, FOREBODY_LABEL_ROOM * scale],
                               y_range=[-1.5 * scale, 1.5 * scale])
 
 
@@ -140,39 +175,41 @@ def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
         low, high = band_ranges.get(origin.removeprefix("envelope/"), (None, None))
         return None if low is None else (min(0.0, low), LEGEND_HEADROOM * high)
 
-    def tab(axis: Axis, force_views: list[tuple[str, str, str | None]]) -> object:
-        over = f"over {axis.title} (x = {axis.label})"
+    def tab(axis: Axis, force_views: list[tuple[str, str, str, str | None]]) -> object:
         extent = extents.get(axis.name)
+        # A row of three is too narrow for the x axis in every title: the tab's name gives it.
+        named = axis if len(force_views) < 3 else None
         return rrb.Vertical(
-            rrb.Horizontal(*(_plot(origin, f"{title} {over}", extent, legend, y_range(origin))
-                             for origin, title, legend in force_views)),
+            rrb.Horizontal(*(_plot(origin, view_title(quantity, what, named), extent, legend, y_range(origin))
+                             for origin, quantity, what, legend in force_views)),
             rrb.Horizontal(
-                _plot(f"histories/{axis.name}/r_c", f"r_c = R_c / R_p {over}", extent, legend=None),
+                _plot(f"histories/{axis.name}/r_c", view_title("r_c", "histories (red: highest)", axis), extent, legend=None),
                 rrb.Spatial2DView(origin="canopy", name=f"canopy, highest-load case [{length_unit}], at the cursor",
                                   contents=[f"+ $origin/{axis.name}/**", "+ $origin/full_inflation/**",
                                             "+ $origin/forebody/**"],
                                   visual_bounds=_bounds(x0, scale)),
             ),
-            name=f"over {axis.title}",
+            name=f"over {axis.title} (x = {axis.label})",
         )
 
     t_star, time_s, t_norm = AXES
-    model, with_form = (BAND_QUANTITY_LABELS[q] for q in ("force_N", "force_factored_N"))
+    model = f"bands, {BAND_QUANTITY_LABELS['force_N']}"
 
-    def factored_view(axis: Axis, legend: str) -> list[tuple[str, str, str | None]]:
-        unit = "force [N]" if factored == "force_factored_N" else "log10 force [N]"
-        return [(f"envelope/{axis.name}/{factored}", f"{unit} {with_form}", legend)] if factored else []
+    def factored_view(axis: Axis, legend: str) -> list[tuple[str, str, str, str | None]]:
+        quantity = "force_factored_N" if factored == "force_factored_N" else "log10_force_factored_N"
+        return [(f"envelope/{axis.name}/{factored}", quantity, "bands with model form", legend)] if factored else []
 
+    histories = "histories (red: highest)"
     tabs = [
         # Legends where the bands leave room: after the peak over time, before it over t / t_i.
-        tab(t_star, [("envelope/t_star/f_x", f"f_x envelope, {model}", "RightTop"),
-                     ("histories/t_star/f_x", "f_x histories (red: highest load)", None)]),
-        tab(time_s, [("envelope/time_s/force_N", f"force [N] envelope, {model}", "RightTop"),
+        tab(t_star, [("envelope/t_star/f_x", "f_x", model, "RightTop"),
+                     ("histories/t_star/f_x", "f_x", histories, None)]),
+        tab(time_s, [("envelope/time_s/force_N", "force_N", model, "RightTop"),
                      *factored_view(time_s, "RightTop"),
-                     ("histories/time_s/force_N", "force [N] histories (red: highest load)", None)]),
-        tab(t_norm, [("envelope/t_normalized/force_N", f"force [N] envelope, {model}", "LeftTop"),
+                     ("histories/time_s/force_N", "force_N", histories, None)]),
+        tab(t_norm, [("envelope/t_normalized/force_N", "force_N", model, "LeftTop"),
                      *factored_view(t_norm, "LeftTop"),
-                     ("envelope/t_normalized/f_x", f"f_x envelope, {model}", "LeftTop")]),
+                     ("envelope/t_normalized/f_x", "f_x", model, "LeftTop")]),
     ]
     return rrb.Blueprint(
         rrb.Horizontal(

@@ -28,6 +28,7 @@ from pipeline.stats.keys import (
     N_CASES_KEY,
     OUTSIDE_AT_DESIGN_LOAD_KEY,
     format_level,
+    parse_key,
     percentile_ci_key,
     percentile_key,
 )
@@ -50,7 +51,10 @@ def _value(envelope: Mapping, quantity: str, key: str) -> str:
 
 def _load_table(envelope: Mapping, statistic: str, handbook: Mapping | None) -> str:
     columns = [c for c in _COLUMNS if c[0] in envelope]
-    rows = [["design load (" + (statistic and f"`{statistic}`" or "its statistic") + ")"]
+    parsed = parse_key(statistic) if statistic else None
+    words = (f"{format_level(parsed.level)} % / {format_level(parsed.confidence)} % upper tolerance limit"
+             if parsed is not None and parsed.kind == "tolerance" else "its statistic")
+    rows = [[f"design load: {words}" + (f" (`{statistic}`)" if statistic else "")]
             + [_value(envelope, q, statistic) for q, _, _ in columns],
             [f"P{format_level(_LEVEL)} of the load, 95 % confidence interval"]
             + [f"{_value(envelope, q, percentile_key(_LEVEL))} "
