@@ -97,6 +97,18 @@ def test_design_load_is_envelope_json(report):
     assert text.index("## Design load") < text.index("## Inputs")
 
 
+def test_the_first_page_is_the_answer(report):
+    info, text = report
+    env = json.loads((info["dir"] / "envelope.json").read_text())
+    headings = re.findall(r"^## (.+)$", text, flags=re.M)
+    assert headings[0] == "The answer on one page"
+    page = _section(text, "The answer on one page")
+    assert f"**Design load {format_sig(env['design_load_N'])} N" in page
+    assert "figures/peak_force_distribution.png" in page
+    for item in ("**Evidence**", "**Cases outside the test data**", "**Handbook cross-check**"):
+        assert item in page
+
+
 def test_every_envelope_number_matches(report):
     info, text = report
     env = json.loads((info["dir"] / "envelope.json").read_text())
