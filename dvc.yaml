@@ -354,6 +354,7 @@ stages:
         - pipeline/coefficients.py
         - pipeline/contracts
         - pipeline/experiments
+        - pipeline/handbook
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics

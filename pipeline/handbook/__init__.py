@@ -4,6 +4,7 @@
   factor X_1 from the mass ratio R_m = rho (C_D S)^(3/2) / m (Pflanz's integration).
 """
 
+from pipeline.handbook import knacke
 from pipeline.handbook.knacke import (
     HANDBOOK_TYPES,
     HandbookType,
@@ -14,12 +15,4 @@ from pipeline.handbook.knacke import (
     mass_ratio,
 )
 
-__all__ = [
-    "HANDBOOK_TYPES",
-    "HandbookType",
-    "ballistic_parameter",
-    "force_reduction_factor",
-    "handbook_opening_force",
-    "knacke_estimate",
-    "mass_ratio",
-]
+__all__ = list(knacke.__all__)
