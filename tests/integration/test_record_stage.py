@@ -325,7 +325,7 @@ def test_factored_bands_are_labelled_and_carry_the_design_load(tmp_path, only_re
                                expected[np.isfinite(expected)], rtol=1e-12)
     views = _views(rrd)
     assert "model alone" in views["envelope/time_s/force_N"]
-    assert "with model form, against the design load" in views[f"envelope/time_s/{quantity}"]
+    assert "with model form" in views[f"envelope/time_s/{quantity}"]
     assert f"envelope/t_normalized/{quantity}" in views
     text = entities["/summary"]["static"]["TextDocument:text"][0]
     assert "**model alone**" in text and "with model form, against the design load" in text

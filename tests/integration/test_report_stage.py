@@ -322,5 +322,6 @@ def test_the_envelope_section_says_which_band_is_which(report, tmp_path):
     assert _run(info["dir"]) == 0
     section = _section((info["dir"] / "report.md").read_text(), "Force-history envelope")
     assert "with model form, against the design load" in section and FACTORED_BANDS_ABSENT not in section
-    assert "force_factored_N over time_s: within 0.40 % of the value" in section
+    assert "the force (with model form, against the design load) over time: within 0.40 % of the value" in section
+    assert "force_factored_N over" not in section and "over time_s" not in section  # words, not keys
     assert "up to 3 cases above" in section
