@@ -354,7 +354,8 @@ stages:
         - pipeline/coefficients.py
         - pipeline/contracts
         - pipeline/experiments
-        - pipeline/handbook
+        - pipeline/handbook/__init__.py
+        - pipeline/handbook/knacke.py
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics

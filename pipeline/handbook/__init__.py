@@ -1,7 +1,10 @@
-"""Handbook estimates of the opening load, as a cross-check of the model (never its answer).
+"""Handbook and empirical estimates of opening loads, beside the inflation model (a
+cross-check, never its answer):
 
 - :mod:`pipeline.handbook.knacke`: Knacke's F = C_x X_1 q C_D S, with the force-reduction
-  factor X_1 from the mass ratio R_m = rho (C_D S)^(3/2) / m (Pflanz's integration).
+  factor X_1 from the mass ratio R_m = rho (C_D S)^(3/2) / m (Pflanz's integration);
+- :mod:`pipeline.handbook.staged_drag_area`: the staged drag-area growth (a cross-check of
+  reefed stages).
 """
 
 from pipeline.handbook import knacke
