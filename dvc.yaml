@@ -363,6 +363,8 @@ stages:
         - pipeline/drag_table.py
         - pipeline/contracts
         - pipeline/experiments
+        - pipeline/handbook/__init__.py
+        - pipeline/handbook/knacke.py
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics
