@@ -38,7 +38,7 @@ from pipeline import io
 from pipeline.errors import InputError
 from pipeline.contracts.experiment import ExperimentRecord, read_experiment_record
 from pipeline.montecarlo.band_table import band_table
-from pipeline.montecarlo.store import read_results
+from pipeline.montecarlo.store import read_results, result_columns_present
 from pipeline.outputs.folder import (
     BAND_UNITS,
     band_unit_columns,
@@ -47,11 +47,9 @@ from pipeline.stats import (
     bootstrap_percentile_ci,
     convergence,
     percentile_ci_order_statistics,
-    partial_rank_correlation,
-    spearman,
-    split_by_status,
     summarize,
 )
+from pipeline.stats.envelope import status_counts, values_with_status
 from pipeline.stats.design_load import (
     C_X_PLAUSIBLE_MAX,
     DESIGN_LOAD_BASIS,
@@ -61,7 +59,7 @@ from pipeline.stats.design_load import (
     design_load_value,
 )
 from pipeline.stats.envelope import DEFAULT_TOLERANCE
-from pipeline.stats.existence import existing_statistics, factor_df
+from pipeline.stats.existence import MOMENTS_EXIST_REASON, NO_MOMENTS_REASON, existing_statistics, factor_df
 from pipeline.stats.keys import (
     BOOTSTRAP,
     CONVERGENCE_KEY,
@@ -75,6 +73,7 @@ from pipeline.stats.keys import (
     DESIGN_LOAD_QUANTITY_KEY,
     DESIGN_LOAD_REASON_KEY,
     DESIGN_LOAD_STATISTIC_KEY,
+    MOMENTS_EXISTENCE_KEY,
     FAILURES_AS_EXCEEDANCES,
     FRACTION_OUTSIDE_KEY,
     MODEL_FORM_KEY,
@@ -89,7 +88,8 @@ from pipeline.stats.keys import (
     tolerance_key,
 )
 from pipeline.stats.price_of_evidence import design_load_by_test_count
-from pipeline.stats.order_statistics import tolerance_upper_index, tolerance_upper_limit
+from pipeline.stats.order_statistics import Sample, tolerance_upper_index, tolerance_upper_limit
+from pipeline.stats.sensitivity import rank_correlations
 
 #: The quantities of the envelope, with their units (``peak_force_model_N`` where the
 #: results have it: the model's peak force before its model-form factor).
@@ -134,27 +134,35 @@ def summarize_quantity(values: np.ndarray, status: np.ndarray, seed: int = 0,
         for each tolerance limit ``tl_P_C``: ``rank_from_top_P_C`` (which of the values it
         is, 1 the largest; None where it does not exist) and
         ``tl_P_C_failures_as_exceedances``; only the statistics that exist for ``df``
-        (:func:`pipeline.stats.existence.existing_statistics`).
+        (:func:`pipeline.stats.existence.existing_statistics`: those that do not are not
+        computed either).
     """
-    ok_values, counts = split_by_status(values, status)
-    n_failed = int(sum(counts.values()) - counts.get("inflated", 0))
-    n = int(ok_values.size)
-    summary: dict[str, Any] = summarize(ok_values, n_failed=n_failed)
+    s = np.asarray(status).astype(str).ravel()
+    inflated = s == "inflated"
+    return _summarize_inflated(values_with_status(values, inflated), int((~inflated).sum()), seed, df)
+
+
+def _summarize_inflated(ok_values: np.ndarray, n_failed: int, seed: int, df: float) -> dict[str, Any]:
+    """:func:`summarize_quantity` of the inflated cases' values (finite), ``n_failed``
+    others: one sort of the values serves every order statistic."""
+    sample = Sample(ok_values)
+    n = sample.size
+    summary: dict[str, Any] = summarize(sample, n_failed=n_failed, factor_df=df)
     # Exact distribution-free intervals (binomial order statistics) for every percentile;
     # a bootstrap interval beside the 3-sigma one, as a check that needs no iid theory.
     nan_pair = [float("nan"), float("nan")]
     for q in CI_PERCENTILES:
         summary[percentile_ci_key(q)] = (
-            list(percentile_ci_order_statistics(ok_values, q, confidence=0.95)) if n >= 2 else nan_pair)
+            list(percentile_ci_order_statistics(sample, q, confidence=0.95)) if n >= 2 else nan_pair)
     summary[percentile_ci_key(99.865, method=BOOTSTRAP)] = (
-        list(bootstrap_percentile_ci(ok_values, 99.865, confidence=0.95, seed=seed)) if n >= 2 else nan_pair)
+        list(bootstrap_percentile_ci(sample, 99.865, confidence=0.95, seed=seed)) if n >= 2 else nan_pair)
     for p, conf in DEFAULT_TOLERANCE:
         summary[tolerance_key(100 * p, 100 * conf, FAILURES_AS_EXCEEDANCES)] = (
-            tolerance_upper_limit(ok_values, p, conf, n_exceed=n_failed) if n else float("nan"))
+            tolerance_upper_limit(sample, p, conf, n_exceed=n_failed) if n else float("nan"))
     for p, conf in DEFAULT_TOLERANCE:
         k = tolerance_upper_index(n, p, conf)
         summary[rank_key(100 * p, 100 * conf)] = None if k is None else n - k + 1
-    return existing_statistics(summary, ok_values, df)
+    return existing_statistics(summary, sample, df)
 
 
 def design_load(values: np.ndarray, status: np.ndarray) -> tuple[float | None, str | None]:
@@ -165,13 +173,14 @@ def design_load(values: np.ndarray, status: np.ndarray) -> tuple[float | None, s
     Parameters
     ----------
     values : the load of each case [unit of the load]; NaN for failed cases.
-    status : each case's status.
+    status : each case's status, or whether each inflated (bool).
 
     Returns
     -------
     (float or None, str or None): (the value, None), or (None, the reason).
     """
-    ok = np.asarray(status).astype(str) == "inflated"
+    status = np.asarray(status)
+    ok = status if status.dtype == bool else status.astype(str) == "inflated"
     return design_load_value(np.asarray(values, dtype=float)[ok], int((~ok).sum()))
 
 
@@ -201,9 +210,11 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
     """
     record = dict(model_form or {})
     applied = bool(record.get("applied")) and MODEL_FORM_COLUMN in results.columns
-    status = results["status"].to_numpy().astype(str)
-    metrics: dict[str, Any] = {}
+    status = results["status"].to_numpy()
     inflated = status == "inflated"
+    n_failed = int((~inflated).sum())
+    metrics: dict[str, Any] = {}
+    existence: dict[str, str] = {}
     for name in QUANTITIES:
         if name not in results.columns:
             continue
@@ -213,14 +224,14 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
             metrics[name] = {NOT_APPLICABLE_KEY: "dimensionless experiment: no R_p, V0 or q0"}
             continue
         df = factor_df(record, FACTORED[name]) if applied and _carries_factor(results, name) else math.inf
-        metrics[name] = summarize_quantity(values, status, seed, df)
-    names, counts = np.unique(status, return_counts=True)
-    metrics[STATUS_COUNTS_KEY] = {str(k): int(v) for k, v in zip(names, counts)}
+        metrics[name] = _summarize_inflated(values_with_status(values, inflated), n_failed, seed, df)
+        existence[name] = MOMENTS_EXIST_REASON if math.isinf(df) else NO_MOMENTS_REASON
+    metrics[STATUS_COUNTS_KEY] = dict(sorted(status_counts(status).items()))
     metrics[N_CASES_KEY] = int(len(results))
     # a dimensionless experiment's load is f_x0
     quantity = "fx_max" if NOT_APPLICABLE_KEY in metrics["peak_force_N"] else "peak_force_N"
     metrics[DESIGN_LOAD_QUANTITY_KEY] = quantity
-    value, reason = design_load(results[quantity].to_numpy(dtype=float), status)
+    value, reason = design_load(results[quantity].to_numpy(dtype=float), inflated)
     if record.get("design_load_available") is False:
         value, reason = None, str(record.get("design_load_reason") or "the experiment record gives no design load")
     metrics[design_load_key(quantity)] = value
@@ -236,13 +247,14 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
     if quantity == "peak_force_N":
         only = "peak_force_model_N" if "peak_force_model_N" in metrics else "peak_force_N"
         metrics[DESIGN_LOAD_MODEL_ONLY_QUANTITY_KEY] = only
-        metrics[DESIGN_LOAD_MODEL_ONLY_KEY] = design_load(results[only].to_numpy(dtype=float), status)[0]
+        metrics[DESIGN_LOAD_MODEL_ONLY_KEY] = design_load(results[only].to_numpy(dtype=float), inflated)[0]
     metrics[UNCERTAINTY_SCHEME_KEY] = str(record.get("scheme") or ("residual_factor" if applied else "none"))
     metrics[CONVERGENCE_KEY] = design_load_convergence(inflated, results[quantity].to_numpy(dtype=float))
-    metrics[PLAUSIBILITY_KEY] = plausibility(results, status, value is not None)
+    metrics[PLAUSIBILITY_KEY] = plausibility(results, inflated, value is not None)
     if quantity == "peak_force_N" and applied:
         metrics[PRICE_OF_EVIDENCE_KEY] = design_load_by_test_count(
             results["peak_force_model_N"].to_numpy(dtype=float), inflated, record, seed=seed)
+    metrics[MOMENTS_EXISTENCE_KEY] = existence
     return metrics
 
 
@@ -259,13 +271,16 @@ def _carries_factor(results: pd.DataFrame, name: str) -> bool:
 def plausibility(results: pd.DataFrame, status: np.ndarray, has_design_load: bool) -> dict[str, Any]:
     """The design-load statistic of the opening-load factor C_x and of the payload's load
     factor [-] (with and without the model form), and whether C_x exceeds the bound
-    :data:`pipeline.stats.design_load.C_X_PLAUSIBLE_MAX` (its justification there)."""
+    :data:`pipeline.stats.design_load.C_X_PLAUSIBLE_MAX` (its justification there).
+    ``status``: each case's status, or whether each inflated (bool)."""
+    status = np.asarray(status)
+    inflated = status if status.dtype == bool else status.astype(str) == "inflated"
     out: dict[str, Any] = {"c_x_plausible_max": C_X_PLAUSIBLE_MAX}
     for name in ("opening_load_factor", "opening_load_factor_model", "payload_load_factor",
                  "payload_load_factor_model"):
         column = results[name].to_numpy(dtype=float) if name in results.columns else None
-        finite = column is not None and np.isfinite(column[status == "inflated"]).any()
-        out[f"design_{name}"] = design_load(column, status)[0] if finite else None
+        finite = column is not None and np.isfinite(column[inflated]).any()
+        out[f"design_{name}"] = design_load(column, inflated)[0] if finite else None
     c_x = out["design_opening_load_factor"]
     out["implausible"] = bool(has_design_load and c_x is not None and c_x > C_X_PLAUSIBLE_MAX)
     return out
@@ -322,15 +337,15 @@ def outside_data_metrics(results: pd.DataFrame, flags: pd.DataFrame | None, metr
     if flags is None:
         return {FRACTION_OUTSIDE_KEY: None, OUTSIDE_AT_DESIGN_LOAD_KEY: None}
     flagged = flags["outside_data_range"].to_numpy(dtype=bool)
-    text = flags["outside_data_inputs"].astype(str).to_numpy()
-    inflated = results["status"].to_numpy().astype(str) == "inflated"
+    text = flags["outside_data_inputs"].to_numpy()
+    inflated = results["status"].to_numpy() == "inflated"
 
     def at_or_above(value: Any, column: str) -> dict[str, Any] | None:
         if value is None or column not in results.columns:
             return None
         top = inflated & (results[column].to_numpy(dtype=float) >= float(value))
         hit = top & flagged
-        names, counts = np.unique(text[hit], return_counts=True)
+        names, counts = np.unique(text[hit].astype(str), return_counts=True)
         return {"design_load": float(value), "quantity": column, "n_cases": int(top.sum()),
                 "n_flagged": int(hit.sum()),
                 "flagged_case_ids": [int(c) for c in results["case_id"].to_numpy()[hit][:MAX_LISTED_CASES]],
@@ -347,9 +362,9 @@ def outside_data_metrics(results: pd.DataFrame, flags: pd.DataFrame | None, metr
 def convergence_table(results: pd.DataFrame, q: float = 99.865, n_points: int = 20) -> pd.DataFrame:
     """P99.865 (by default) of each quantity against the number of cases, in case order."""
     frames = []
-    status = results["status"].to_numpy().astype(str)
+    inflated = results["status"].to_numpy() == "inflated"
     for name in (q for q in CONVERGENCE_QUANTITIES if q in results.columns):
-        values = results[name].to_numpy(dtype=float)[status == "inflated"]
+        values = results[name].to_numpy(dtype=float)[inflated]
         values = values[np.isfinite(values)]
         if values.size < 2:
             continue
@@ -366,20 +381,29 @@ def sensitivity_table(cases: pd.DataFrame, results: pd.DataFrame, inputs: list[s
     inflation time (f_x0 and t_i* for a dimensionless experiment), over inflated cases."""
     ok = (results["status"] == "inflated").to_numpy()
     x = cases.loc[ok, inputs].reset_index(drop=True)
-    table = pd.DataFrame({"input": inputs})
+    outputs = {}
     for output, fallback in (("peak_force_N", "fx_max"), ("inflation_time_s", "t_inflation")):
         y = results.loc[ok, output].to_numpy(dtype=float)
         if not np.isfinite(y).all():
             y = results.loc[ok, fallback].to_numpy(dtype=float)
-        table[f"spearman_{output}"] = spearman(x, y).reindex(inputs).to_numpy()
-        table[f"prcc_{output}"] = partial_rank_correlation(x, y).reindex(inputs).to_numpy()
+        outputs[output] = y
+    table = pd.DataFrame({"input": inputs})
+    # the inputs are ranked once for both outputs and both coefficients
+    for output, (rho, prcc) in rank_correlations(x, outputs).items():
+        table[f"spearman_{output}"] = rho.reindex(inputs).to_numpy()
+        table[f"prcc_{output}"] = prcc.reindex(inputs).to_numpy()
     return table
 
 
+#: The results columns the envelope reads (those a run has; the others are not read).
+ENVELOPE_COLUMNS = ("case_id", "status", *QUANTITIES, *FACTOR_COLUMNS.values())
+
+
 def load_run(out_dir: str | os.PathLike) -> tuple[pd.DataFrame, ExperimentRecord]:
-    """Results of a finished simulation (refuses an unfinished one) and its experiment.json."""
+    """The results of a finished simulation that the envelope reads
+    (:data:`ENVELOPE_COLUMNS`; refuses an unfinished run) and its experiment.json."""
     out = Path(out_dir)
-    results = read_results(out)
+    results = read_results(out, columns=result_columns_present(out, ENVELOPE_COLUMNS))
     return results, read_experiment_record(out)
 
 

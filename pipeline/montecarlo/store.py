@@ -340,6 +340,14 @@ def iter_results(results_dir: str | os.PathLike, columns: list[str] | None = Non
         yield pq.read_table(part, columns=columns).to_pandas()
 
 
+def result_columns_present(out_dir: str | os.PathLike, wanted: Iterable[str]) -> list[str]:
+    """Those of ``wanted`` that the results parts of DIR have, in the order given (from
+    the first part's schema; every part has the same)."""
+    parts = sorted((Path(out_dir) / "results").glob("part-*.parquet"))
+    names = set(pq.ParquetFile(parts[0]).schema_arrow.names) if parts else set()
+    return [c for c in wanted if c in names]
+
+
 def read_results(out_dir: str | os.PathLike, columns: Iterable[str] | None = None) -> pd.DataFrame:
     """All results of a finished simulation; refuses an unfinished one, or one computed
     from other cases than the ``cases.parquet`` beside it
@@ -348,5 +356,9 @@ def read_results(out_dir: str | os.PathLike, columns: Iterable[str] | None = Non
 
     out = Path(out_dir)
     check_results_match_cases(out)
-    return pd.concat(list(iter_results(out / "results", list(columns) if columns else None)),
-                     ignore_index=True)
+    parts = sorted((out / "results").glob("part-*.parquet"))
+    if not parts:
+        return pd.DataFrame()
+    wanted = list(columns) if columns else None
+    # one table, converted once: no copy of the parts' frames into a concatenation
+    return pa.concat_tables([pq.read_table(p, columns=wanted) for p in parts]).to_pandas()

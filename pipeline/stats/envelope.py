@@ -46,6 +46,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -54,15 +55,19 @@ import pandas as pd
 from scipy import stats
 
 from pipeline.errors import InputError
+from pipeline.stats.existence import moments_exist
 from pipeline.stats.keys import cases_required_key, percentile_key, tolerance_key
 from pipeline.stats.order_statistics import (
-    finite_values,
+    Sample,
+    as_values,
     cases_required,
+    finite_values,
     tolerance_upper_limit,
 )
 
 __all__ = [
     "DEFAULT_PERCENTILES",
+    "Sample",
     "DEFAULT_TOLERANCE",
     "MAX_N_BOOTSTRAP",
     "bootstrap_percentile_ci",
@@ -72,7 +77,9 @@ __all__ = [
     "normal_upper_tolerance_limit",
     "percentile_ci_order_statistics",
     "split_by_status",
+    "status_counts",
     "summarize",
+    "values_with_status",
 ]
 
 DEFAULT_PERCENTILES: tuple[float, ...] = (50.0, 90.0, 95.0, 99.0, 99.865)
@@ -111,15 +118,54 @@ def split_by_status(
     Notes
     -----
     Failed cases are excluded from the distribution and counted (see the module notes for
-    what that means for an upper bound).
+    what that means for an upper bound). Several columns of the same cases are split
+    faster by :func:`status_counts` once and :func:`values_with_status` per column.
     """
-    x = np.asarray(values, dtype=float).ravel()
     s = np.asarray(status).astype(str).ravel()
+    x = np.asarray(values, dtype=float).ravel()
     if x.shape != s.shape:
         raise InputError(
             f"status: expected one status per value ({x.size}), got {s.size} entries"
         )
-    keep = s == ok
+    return values_with_status(x, s == ok, ok), status_counts(s)
+
+
+def status_counts(status: np.ndarray) -> dict[str, int]:
+    """Number of cases of each status, most frequent first (ties by name) [-].
+
+    Parameters
+    ----------
+    status : array_like of str
+        Status of each case.
+    """
+    import pandas as pd  # a hash count: no sort of the strings
+
+    counts = pd.Series(np.asarray(status, dtype=object).ravel()).value_counts(sort=False)
+    pairs = [(str(k), int(v)) for k, v in counts.items()]
+    return dict(sorted(pairs, key=lambda kv: (-kv[1], kv[0])))
+
+
+def values_with_status(values: np.ndarray, keep: np.ndarray, ok: str = "inflated") -> np.ndarray:
+    """The values of the cases whose status is ``ok``, refusing a non-finite one.
+
+    Parameters
+    ----------
+    values : array_like
+        One result per case [any unit].
+    keep : numpy.ndarray of bool
+        Whether each case has the status ``ok``.
+    ok : str
+        That status (named in the refusal).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``values[keep]``, in their order [same unit].
+    """
+    x = np.asarray(values, dtype=float).ravel()
+    keep = np.asarray(keep, dtype=bool).ravel()
+    if x.shape != keep.shape:
+        raise InputError(f"status: expected one status per value ({x.size}), got {keep.size} entries")
     ok_values = x[keep]
     bad = ~np.isfinite(ok_values)
     if bad.any():
@@ -128,11 +174,10 @@ def split_by_status(
             f"values: case {first} has status {ok!r} but a non-finite value; "
             "expected a finite number for every successful case"
         )
-    names, counts = np.unique(s, return_counts=True)
-    order = sorted(range(names.size), key=lambda i: (-counts[i], names[i]))
-    return ok_values, {str(names[i]): int(counts[i]) for i in order}
+    return ok_values
 
 
+@functools.lru_cache(maxsize=256)
 def normal_tolerance_factor(n: int, p: float, confidence: float) -> float:
     """Exact one-sided normal tolerance factor k: mean + k s bounds the p-quantile.
 
@@ -150,7 +195,7 @@ def normal_tolerance_factor(n: int, p: float, confidence: float) -> float:
     float
         k = t'_{confidence}(n - 1, z_p sqrt(n)) / sqrt(n), with t' the quantile of the
         noncentral t distribution and z_p the standard normal p-quantile [1, Sec. 4.6],
-        [2]; NaN for n < 2.
+        [2]; NaN for n < 2. Remembered (a function of its arguments alone).
     """
     n = int(n)
     if n < 2:
@@ -159,12 +204,12 @@ def normal_tolerance_factor(n: int, p: float, confidence: float) -> float:
     return float(stats.nct.ppf(confidence, n - 1, z_p * math.sqrt(n)) / math.sqrt(n))
 
 
-def normal_upper_tolerance_limit(values: np.ndarray, p: float, confidence: float) -> float:
+def normal_upper_tolerance_limit(values: np.ndarray | Sample, p: float, confidence: float) -> float:
     """One-sided upper tolerance limit assuming a normal distribution: mean + k s.
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite results of independent cases [any unit].
     p : float
         Content, in (0, 1) [-].
@@ -177,13 +222,17 @@ def normal_upper_tolerance_limit(values: np.ndarray, p: float, confidence: float
         mean + k s with s the sample standard deviation (ddof = 1) and k from
         ``normal_tolerance_factor`` [same unit]; NaN for fewer than 2 cases.
     """
-    x = finite_values(values)
+    x = values if isinstance(values, Sample) else Sample(values)
     if x.size < 2:
         return math.nan
-    return float(x.mean() + normal_tolerance_factor(x.size, p, confidence) * x.std(ddof=1))
+    return _normal_limit(x.mean, x.std, x.size, p, confidence)
 
 
-def lognormal_upper_tolerance_limit(values: np.ndarray, p: float, confidence: float) -> float:
+def _normal_limit(mean: float, std: float, n: int, p: float, confidence: float) -> float:
+    return float(mean + normal_tolerance_factor(n, p, confidence) * std)
+
+
+def lognormal_upper_tolerance_limit(values: np.ndarray | Sample, p: float, confidence: float) -> float:
     """One-sided upper tolerance limit assuming a lognormal distribution.
 
     The normal limit of ln(values), transformed back: exp(m + k s) with m, s the mean and
@@ -192,7 +241,7 @@ def lognormal_upper_tolerance_limit(values: np.ndarray, p: float, confidence: fl
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite, positive results of independent cases [any unit].
     p : float
         Content, in (0, 1) [-].
@@ -205,23 +254,24 @@ def lognormal_upper_tolerance_limit(values: np.ndarray, p: float, confidence: fl
         The limit [same unit]; NaN for fewer than 2 cases or when any value is <= 0
         (the lognormal model does not apply).
     """
-    x = finite_values(values)
-    if x.size < 2 or np.any(x <= 0.0):
+    x = values if isinstance(values, Sample) else Sample(values)
+    if x.size < 2 or not x.positive:
         return math.nan
-    return float(np.exp(normal_upper_tolerance_limit(np.log(x), p, confidence)))
+    return float(np.exp(_normal_limit(x.log_mean, x.log_std, x.size, p, confidence)))
 
 
 def summarize(
-    values: np.ndarray,
+    values: np.ndarray | Sample,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     n_failed: int = 0,
     tolerance: Sequence[tuple[float, float]] = DEFAULT_TOLERANCE,
+    factor_df: float = math.inf,
 ) -> dict[str, float | int]:
     """Summary of a load distribution: moments, percentiles and upper tolerance limits.
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite results of the successful cases [any unit, e.g. N].
     percentiles : sequence of float, default (50, 90, 95, 99, 99.865)
         Percentiles to estimate [%]; numpy's linear definition (Hyndman-Fan type 7, see
@@ -230,6 +280,11 @@ def summarize(
         Number of failed cases left out of ``values`` (see ``split_by_status``) [-].
     tolerance : sequence of (float, float), default ((0.99, 0.90), (0.99, 0.95), (0.99865, 0.90))
         (content, confidence) pairs of the one-sided upper tolerance limits [-].
+    factor_df : float, default inf
+        Degrees of freedom of a log-Student-t factor the values carry [-]
+        (:mod:`pipeline.stats.existence`). For a finite df the statistics whose population
+        value does not exist are not computed: ``mean``, ``std`` and the normal limits
+        never, the lognormal limits (moments of ln) unless df > 2.
 
     Returns
     -------
@@ -249,31 +304,34 @@ def summarize(
 
         Statistics that need more cases than there are (e.g. ``std`` of one case) are NaN.
     """
-    x = finite_values(values)
-    n = int(x.size)
+    x = values if isinstance(values, Sample) else Sample(values)
+    n = x.size
     n_failed = int(n_failed)
     if n_failed < 0:
         raise InputError(f"n_failed: expected an integer >= 0, got {n_failed!r}")
+    moments, log_moments = moments_exist(factor_df, 2), moments_exist(factor_df, 2, log=True)
     total = n + n_failed
     out: dict[str, float | int] = {
         "n": n,
         "n_failed": n_failed,
         "failure_fraction": n_failed / total if total else math.nan,
-        "mean": float(x.mean()) if n else math.nan,
-        "std": float(x.std(ddof=1)) if n > 1 else math.nan,
-        "min": float(x.min()) if n else math.nan,
-        "max": float(x.max()) if n else math.nan,
     }
+    if moments:
+        out.update(mean=x.mean, std=x.std)
+    out.update(min=float(x.sorted[0]) if n else math.nan, max=float(x.sorted[-1]) if n else math.nan)
     qs = [float(q) for q in percentiles]
-    est = np.percentile(x, qs) if n else np.full(len(qs), math.nan)
+    # the order statistics are those of the values: the sorted copy gives the same numbers
+    est = np.percentile(x.sorted, qs) if n else np.full(len(qs), math.nan)
     for q, v in zip(qs, np.atleast_1d(est)):
         out[percentile_key(q)] = float(v)
     for p, conf in tolerance:
         key = tolerance_key(100 * p, 100 * conf)
         out[key] = tolerance_upper_limit(x, p, conf) if n else math.nan
         out[cases_required_key(100 * p, 100 * conf)] = cases_required(p, conf)
-        out[tolerance_key(100 * p, 100 * conf, "normal")] = normal_upper_tolerance_limit(x, p, conf)
-        out[tolerance_key(100 * p, 100 * conf, "lognormal")] = lognormal_upper_tolerance_limit(x, p, conf)
+        if moments:
+            out[tolerance_key(100 * p, 100 * conf, "normal")] = normal_upper_tolerance_limit(x, p, conf)
+        if log_moments:
+            out[tolerance_key(100 * p, 100 * conf, "lognormal")] = lognormal_upper_tolerance_limit(x, p, conf)
     return out
 
 
@@ -294,7 +352,7 @@ def percentile_ci_order_statistics(
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite results of independent cases [any unit].
     q : float
         Percentile, in (0, 100) [%].
@@ -313,7 +371,7 @@ def percentile_ci_order_statistics(
     what ``bootstrap_percentile_ci`` returns above ``MAX_N_BOOTSTRAP`` cases and what
     ``convergence`` uses by default.
     """
-    x = finite_values(values)
+    x = values if isinstance(values, Sample) else finite_values(values)
     n = x.size
     if not (0.0 < q < 100.0):
         raise InputError(f"q: expected a percentile strictly between 0 and 100, got {q!r}")
@@ -321,6 +379,21 @@ def percentile_ci_order_statistics(
         raise InputError(f"confidence: expected a level in (0, 1), got {confidence!r}")
     if n == 0:
         return math.nan, math.nan
+    lo_rank, hi_rank = _ci_ranks(int(n), float(q), float(confidence))
+    if isinstance(x, Sample):
+        part = x.sorted
+    else:
+        ranks = [r for r in (lo_rank, hi_rank) if 1 <= r <= n]
+        part = np.partition(x, [r - 1 for r in ranks]) if ranks else x
+    lo = float(part[lo_rank - 1]) if 1 <= lo_rank <= n else math.nan
+    hi = float(part[hi_rank - 1]) if 1 <= hi_rank <= n else math.nan
+    return lo, hi
+
+
+@functools.lru_cache(maxsize=1024)
+def _ci_ranks(n: int, q: float, confidence: float) -> tuple[int, int]:
+    """(l, u) of :func:`percentile_ci_order_statistics` (1-based ranks, possibly outside
+    1..n): a function of n, q and the confidence alone, remembered."""
     qf = q / 100.0
     a2 = 0.5 * (1.0 - confidence)
     # binom.ppf gives first guesses; the exact cdf decides (ppf can be off by one).
@@ -334,15 +407,11 @@ def percentile_ci_order_statistics(
         hi_rank -= 1
     while _binom_cdf(hi_rank - 1, n, qf) < 1.0 - a2:
         hi_rank += 1
-    ranks = [r for r in (lo_rank, hi_rank) if 1 <= r <= n]
-    part = np.partition(x, [r - 1 for r in ranks]) if ranks else x
-    lo = float(part[lo_rank - 1]) if 1 <= lo_rank <= n else math.nan
-    hi = float(part[hi_rank - 1]) if 1 <= hi_rank <= n else math.nan
-    return lo, hi
+    return lo_rank, hi_rank
 
 
 def bootstrap_percentile_ci(
-    values: np.ndarray,
+    values: np.ndarray | Sample,
     q: float,
     confidence: float = 0.95,
     n_boot: int = 1000,
@@ -354,7 +423,7 @@ def bootstrap_percentile_ci(
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite results of independent cases [any unit].
     q : float
         Percentile, in (0, 100) [%]; each resample's estimate uses numpy's linear
@@ -387,7 +456,8 @@ def bootstrap_percentile_ci(
     bootstrap undercovers (a resample can never exceed the sample maximum); the
     order-statistic interval says so by returning NaN instead.
     """
-    x = finite_values(values)
+    sample = values if isinstance(values, Sample) else None
+    x = as_values(values)
     n = x.size
     if method not in ("percentile", "basic", "order_statistics"):
         raise InputError(
@@ -400,7 +470,7 @@ def bootstrap_percentile_ci(
     if n == 0:
         return math.nan, math.nan
     if method == "order_statistics" or n > max_n_bootstrap:
-        return percentile_ci_order_statistics(x, q, confidence)
+        return percentile_ci_order_statistics(sample if sample is not None else x, q, confidence)
     n_boot = int(n_boot)
     if n_boot < 2:
         raise InputError(f"n_boot: expected at least 2 resamples, got {n_boot!r}")

@@ -13,6 +13,21 @@ and a variance for df > 2 [1, Sec. 28.2]. So for a factored load:
   given, and the lognormal limits (the normal limits of ln(load)) only for df > 2;
 - a df that is missing is taken as 1: no moment at all (the conservative reading).
 
+Which quantities carry such a factor (the envelope's ``FACTORED``): the load and the load
+factors under both schemes; the inflation time only under the residual-factor scheme
+(its time factor T). Under the reconstruction scheme the inflation time carries none, and
+its C_R / C_D, though log-Student-t in its law, leaves every moment of it in place: a case
+inflates only with C_R / C_D above the opening limit (below it the canopy cannot stay
+open: invalid input) and below the ratio at which the system stalls before full inflation
+(the force of a faster opening stops it first; a stall is a failure, counted as such);
+on that bounded range t_i* is bounded, above by its finite value at the opening limit
+(t_i* tends to it, it does not diverge: 161.3 at the default experiment's nominal point)
+and below by its value at the stall, and a bounded variable has every moment.
+The same holds for the model's own force (``peak_force_model_N``), which grows about as
+(C_R / C_D)^2 towards the stall but is bounded below it. The df then decides only how
+often a case fails at either end, not which moments exist; :data:`MOMENTS_EXIST_REASON`
+says so in envelope.json's ``moments_existence``.
+
 A parametric limit is never given without the test of the tail it rests on:
 :func:`upper_tail_test` counts the cases above the fitted model's 99 % and 99.865 %
 quantiles and compares each count with its Binomial(n, 1 - p) law by the exact binomial
@@ -41,7 +56,7 @@ import numpy as np
 from scipy import stats
 
 from pipeline.stats.keys import PARAMETRIC_MODELS, parse_key
-from pipeline.stats.order_statistics import finite_values
+from pipeline.stats.order_statistics import Sample
 
 __all__ = [
     "MIN_EXPECTED_EXCEEDANCES",
@@ -49,8 +64,10 @@ __all__ = [
     "TAIL_LEVELS",
     "TAIL_SIGNIFICANCE",
     "TAIL_TEST",
+    "MOMENTS_EXIST_REASON",
     "factor_df",
     "existing_statistics",
+    "moments_exist",
     "upper_tail_test",
 ]
 
@@ -69,8 +86,33 @@ TAIL_TEST = ("exact binomial test of the number of cases above the fitted model'
 NO_MOMENTS_REASON = ("the load carries a log-Student-t model-form factor F: F and the load have no mean and "
                      "no variance for any finite degrees of freedom; statistics are given on ln(load) where "
                      "they exist (mean for df > 1, variance and lognormal limits for df > 2)")
+#: Why a quantity without a model-form factor keeps its moments (see the module notes).
+MOMENTS_EXIST_REASON = ("no model-form factor: a function of the case's inputs, bounded on the cases that "
+                        "inflate (under the reconstruction scheme C_R / C_D, log-Student-t in its law, lies "
+                        "between the opening limit and the stall on every inflated case); every moment exists")
 #: Keys a factored load's summary never carries.
 _MOMENT_KEYS = ("mean", "std")
+
+
+def moments_exist(df: float, order: float = 2.0, log: bool = False) -> bool:
+    """Whether the moment of order ``order`` of a quantity with a log-Student-t factor
+    exists.
+
+    Parameters
+    ----------
+    df : degrees of freedom of the factor's ln [-]; ``inf`` for a quantity without one.
+    order : the moment's order r > 0 [-] (1 the mean, 2 the variance).
+    log : the moment of ln(quantity) (True) or of the quantity (False).
+
+    Returns
+    -------
+    bool: of ln(quantity), r < df (a Student-t has its moments of order r < df only
+    [1, Ch. 28]; ln of the model's part is bounded); of the quantity itself, df = inf
+    (E[exp(s T)] diverges for every s > 0 and finite df).
+    """
+    if math.isinf(df):
+        return True
+    return bool(log and order < df)
 
 
 def factor_df(record: Mapping[str, Any] | None, kind: str = "force") -> float:
@@ -117,7 +159,7 @@ def _all_df(tree: Any) -> list[float | None]:
     return []
 
 
-def upper_tail_test(values: np.ndarray, model: str) -> dict[str, Any]:
+def upper_tail_test(values: np.ndarray | Sample, model: str) -> dict[str, Any]:
     """Does the fitted normal (or lognormal) model hold in the upper tail of the sample?
 
     Parameters
@@ -134,14 +176,15 @@ def upper_tail_test(values: np.ndarray, model: str) -> dict[str, Any]:
     """
     if model not in PARAMETRIC_MODELS:
         raise ValueError(f"model: expected one of {', '.join(PARAMETRIC_MODELS)}, got {model!r}")
-    x = finite_values(values)
+    sample = values if isinstance(values, Sample) else Sample(values)
     if model == "lognormal":
-        x = np.log(x[x > 0]) if np.all(x > 0) else np.empty(0)
+        x, mean, std = (sample.logs, sample.log_mean, sample.log_std) if sample.positive else (np.empty(0), 0.0, 0.0)
+    else:
+        x, mean, std = sample.values, sample.mean, sample.std
     n = int(x.size)
     levels = [p for p in TAIL_LEVELS if n * (1.0 - p) >= MIN_EXPECTED_EXCEEDANCES] if n > 2 else []
     if not levels:
         return {"p_value": None, "supported": None, "levels": {}}
-    mean, std = float(x.mean()), float(x.std(ddof=1))
     out: dict[str, Any] = {"levels": {}}
     p_values = []
     for p in levels:
@@ -153,7 +196,7 @@ def upper_tail_test(values: np.ndarray, model: str) -> dict[str, Any]:
     return out
 
 
-def existing_statistics(summary: Mapping[str, Any], values: np.ndarray, df: float) -> dict[str, Any]:
+def existing_statistics(summary: Mapping[str, Any], values: np.ndarray | Sample, df: float) -> dict[str, Any]:
     """A quantity's summary with only the statistics whose population values exist.
 
     Parameters
@@ -171,7 +214,7 @@ def existing_statistics(summary: Mapping[str, Any], values: np.ndarray, df: floa
     limits only for df > 2 (with their tail test), ``mean_ln`` (df > 1) and ``std_ln``
     (df > 2) of ln(values), ``factor_df`` and ``moments_omitted`` (the reason).
     """
-    x = finite_values(values)
+    x = values if isinstance(values, Sample) else Sample(values)
     out = dict(summary)
     if math.isinf(df):
         for model in PARAMETRIC_MODELS:
@@ -180,14 +223,12 @@ def existing_statistics(summary: Mapping[str, Any], values: np.ndarray, df: floa
     for key in list(out):
         parsed = parse_key(key)
         if key in _MOMENT_KEYS or (parsed is not None and parsed.kind == "tolerance" and (
-                parsed.variant == "normal" or (parsed.variant == "lognormal" and df <= 2.0))):
+                parsed.variant == "normal" or (parsed.variant == "lognormal" and not moments_exist(df, 2, log=True)))):
             del out[key]
-    positive = x.size > 0 and bool(np.all(x > 0))
-    logs = np.log(x) if positive else np.empty(0)
     out["factor_df"] = float(df)
     out["moments_omitted"] = NO_MOMENTS_REASON
-    out["mean_ln"] = float(logs.mean()) if df > 1.0 and logs.size else None
-    out["std_ln"] = float(logs.std(ddof=1)) if df > 2.0 and logs.size > 1 else None
-    if df > 2.0:
+    out["mean_ln"] = x.log_mean if moments_exist(df, 1, log=True) and x.positive else None
+    out["std_ln"] = x.log_std if moments_exist(df, 2, log=True) and x.positive and x.size > 1 else None
+    if moments_exist(df, 2, log=True):
         out["tail_test_lognormal"] = upper_tail_test(x, "lognormal")
     return out

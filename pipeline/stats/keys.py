@@ -27,7 +27,8 @@ statistic of the model's own peak force, ``design_load_model_only_quantity``) an
 ``model_form`` (how the model-form factor entered); ``fraction_outside_data_range`` and
 ``outside_data_range_at_design_load`` (cases outside the test data's input ranges);
 ``design_load_inflated_only_N`` (the limit over the inflated cases alone),
-``uncertainty_scheme``, ``design_load_convergence`` and ``plausibility``.
+``uncertainty_scheme``, ``design_load_convergence``, ``plausibility`` and
+``moments_existence`` (per quantity, why its moments are given or left out).
 
 A quantity with a model-form factor has no ``mean``, ``std`` or normal limits; it has
 ``mean_ln``, ``std_ln`` (of ln of the quantity, where they exist), ``factor_df`` and
@@ -54,6 +55,7 @@ __all__ = [
     "DESIGN_LOAD_MODEL_ONLY_QUANTITY_KEY",
     "FRACTION_OUTSIDE_KEY",
     "MODEL_FORM_KEY",
+    "MOMENTS_EXISTENCE_KEY",
     "OUTSIDE_AT_DESIGN_LOAD_KEY",
     "DESIGN_LOAD_QUANTITY_KEY",
     "DESIGN_LOAD_REASON_KEY",
@@ -99,6 +101,8 @@ DESIGN_LOAD_VALUE_KEYS: dict[str, str] = {"peak_force_N": "design_load_N", "fx_m
 DESIGN_LOAD_MODEL_ONLY_KEY = "design_load_model_only_N"
 DESIGN_LOAD_MODEL_ONLY_QUANTITY_KEY = "design_load_model_only_quantity"
 MODEL_FORM_KEY = "model_form"
+#: Top-level key: per quantity, why its moments are given or left out (pipeline.stats.existence).
+MOMENTS_EXISTENCE_KEY = "moments_existence"
 #: Cases outside the test data's input ranges: the fraction of all cases, and those among
 #: the cases that set the design load (at or above it).
 FRACTION_OUTSIDE_KEY = "fraction_outside_data_range"

@@ -34,6 +34,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -41,6 +42,7 @@ import numpy as np
 from pipeline.errors import InputError
 
 __all__ = [
+    "Sample",
     "cases_required",
     "confidence_of_rank",
     "tolerance_lower_index",
@@ -91,6 +93,7 @@ def confidence_of_rank(n: int, p: float, rank_from_top: int = 1) -> float:
     return float(stats.binom.sf(r - 1, n, 1.0 - p))
 
 
+@functools.lru_cache(maxsize=1024)
 def tolerance_upper_index(n: int, p: float, confidence: float) -> int | None:
     """Smallest rank k (1-based, from the bottom) whose X_(k) is an upper tolerance limit.
 
@@ -108,6 +111,8 @@ def tolerance_upper_index(n: int, p: float, confidence: float) -> int | None:
     int or None
         The smallest k with P(Binom(n, p) <= k - 1) >= confidence [1], [2]; None when even
         the maximum (k = n) does not reach the confidence, i.e. when 1 - p**n < confidence.
+        A function of its arguments alone: remembered, since an envelope asks for the same
+        (n, p, confidence) for every quantity.
     """
     _check_probability("p", p)
     _check_probability("confidence", confidence)
@@ -166,14 +171,80 @@ def finite_values(values: np.ndarray, name: str = "values") -> np.ndarray:
     return x
 
 
+class Sample:
+    """Finite values with their sorted copy and their moments, each computed once.
+
+    The statistics of one quantity (percentiles, their intervals, tolerance limits, the
+    moments of the values and of their logarithms) read the same order statistics and the
+    same means many times; with a :class:`Sample` they are read from one sort, and each
+    moment is the same expression as on the plain array (the same numbers, bit for bit).
+
+    Parameters
+    ----------
+    values : array_like
+        Finite values [any unit] (refused otherwise, :func:`finite_values`).
+    """
+
+    def __init__(self, values: np.ndarray) -> None:
+        self.values = finite_values(values)
+        self.sorted = np.sort(self.values)
+        self.size = int(self.values.size)
+
+    def order_statistic(self, k: int) -> float:
+        """X_(k), the k-th smallest value (1-based) [unit of the values]."""
+        return float(self.sorted[k - 1])
+
+    @functools.cached_property
+    def mean(self) -> float:
+        """Mean of the values [unit of the values]; NaN when empty."""
+        return float(self.values.mean()) if self.size else math.nan
+
+    @functools.cached_property
+    def std(self) -> float:
+        """Sample standard deviation (ddof = 1) [unit of the values]; NaN below 2 values."""
+        return float(self.values.std(ddof=1)) if self.size > 1 else math.nan
+
+    @functools.cached_property
+    def positive(self) -> bool:
+        """Whether every value is > 0 (and there is one)."""
+        return self.size > 0 and bool(self.sorted[0] > 0.0)
+
+    @functools.cached_property
+    def logs(self) -> np.ndarray | None:
+        """ln of the values, in their order; None unless all are > 0."""
+        return np.log(self.values) if self.positive else None
+
+    @functools.cached_property
+    def log_mean(self) -> float:
+        """Mean of ln(values) [ln of the unit]; NaN where :attr:`logs` is None."""
+        return float(self.logs.mean()) if self.logs is not None else math.nan
+
+    @functools.cached_property
+    def log_std(self) -> float:
+        """Standard deviation (ddof = 1) of ln(values); NaN below 2 values or without logs."""
+        return float(self.logs.std(ddof=1)) if self.logs is not None and self.size > 1 else math.nan
+
+
+def as_values(values: np.ndarray | Sample) -> np.ndarray:
+    """The finite values of an array or of a :class:`Sample` (refusing non-finite ones)."""
+    return values.values if isinstance(values, Sample) else finite_values(values)
+
+
+def order_statistic(values: np.ndarray | Sample, k: int) -> float:
+    """X_(k) (1-based) of an array (one partial sort) or of a :class:`Sample` (read)."""
+    if isinstance(values, Sample):
+        return values.order_statistic(k)
+    return float(np.partition(values, k - 1)[k - 1])
+
+
 def tolerance_upper_limit(
-    values: np.ndarray, p: float, confidence: float, n_exceed: int = 0
+    values: np.ndarray | Sample, p: float, confidence: float, n_exceed: int = 0
 ) -> float:
     """Distribution-free one-sided upper tolerance limit: an order statistic of ``values``.
 
     Parameters
     ----------
-    values : array_like
+    values : array_like or Sample
         Finite results of independent cases [any unit; the result has the same].
     p : float
         Content, in (0, 1) [-].
@@ -190,14 +261,14 @@ def tolerance_upper_limit(
         X_(k) with k = ``tolerance_upper_index(n, p, confidence)`` [same unit as values];
         NaN when there are too few cases (see ``cases_required``).
     """
-    x = finite_values(values)
+    x = values if isinstance(values, Sample) else finite_values(values)
     n_exceed = int(n_exceed)
     if n_exceed < 0:
         raise InputError(f"n_exceed: expected an integer >= 0, got {n_exceed!r}")
     k = tolerance_upper_index(x.size + n_exceed, p, confidence)
     if k is None or k > x.size:
         return math.nan
-    return float(np.partition(x, k - 1)[k - 1])
+    return order_statistic(x, k)
 
 
 def tolerance_lower_limit(values: np.ndarray, p: float, confidence: float) -> float:
@@ -224,6 +295,7 @@ def tolerance_lower_limit(values: np.ndarray, p: float, confidence: float) -> fl
     return float(np.partition(x, k - 1)[k - 1])
 
 
+@functools.lru_cache(maxsize=256)
 def cases_required(p: float, confidence: float, rank_from_top: int = 1) -> int:
     """Smallest number of cases for which the r-th largest is a (p, confidence) upper limit.
 

@@ -7,7 +7,9 @@
   been removed from both by least squares [2], [3]. Unlike the plain rank correlation it
   separates the inputs' own effects when several act at once or are correlated.
 
-Ranks are averages over ties (``scipy.stats.rankdata(method="average")``). A column
+Ranks are averages over ties (those of ``scipy.stats.rankdata(method="average")``, the
+same numbers, by :func:`average_ranks`; each column is ranked once for every output and
+both coefficients, :func:`rank_correlations`). A column
 without variation has no defined correlation: it is left out of the computation and its
 coefficient is NaN, and the returned Series lists it in ``attrs["notes"]``.
 
@@ -30,52 +32,79 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from pipeline.errors import InputError
 
-__all__ = ["partial_rank_correlation", "spearman"]
+__all__ = ["average_ranks", "partial_rank_correlation", "rank_correlations", "spearman"]
 
 # A residual whose variance is below this fraction of the rank variance is treated as
 # zero: the input is (numerically) a linear function of the other inputs' ranks.
 _COLLINEAR_RTOL = 1e-10
 
 
-def _prepare(
-    inputs: pd.DataFrame, output: np.ndarray
-) -> tuple[pd.DataFrame, np.ndarray, list[str], list[str]]:
-    if not isinstance(inputs, pd.DataFrame):
-        raise InputError(f"inputs: expected a pandas DataFrame, got {type(inputs).__name__}")
-    y = np.asarray(output, dtype=float).ravel()
-    if y.size != len(inputs):
-        raise InputError(f"output: expected {len(inputs)} values (one per input row), got {y.size}")
-    columns = [str(c) for c in inputs.columns]
-    if len(set(columns)) != len(columns):
-        raise InputError(f"inputs: expected unique column names, got {columns}")
-    x = inputs.astype(float)
-    x.columns = columns
-    bad = ~np.isfinite(x.to_numpy())
-    if bad.any():
-        row, col = map(int, np.argwhere(bad)[0])
-        raise InputError(
-            f"inputs: non-finite value in column {x.columns[col]!r}, row {row}; expected finite numbers"
-        )
-    if not np.isfinite(y).all():
-        row = int(np.flatnonzero(~np.isfinite(y))[0])
-        raise InputError(f"output: non-finite value at row {row}; expected finite numbers")
-    constant = [c for c in columns if x[c].nunique() <= 1]
-    varying = [c for c in columns if c not in constant]
-    notes = []
-    if constant:
-        notes.append(
-            "constant input columns (no variation, coefficient undefined, NaN): "
-            + ", ".join(constant)
-        )
-    if np.unique(y).size <= 1:
-        notes.append("constant output (coefficients undefined, all NaN)")
-    return x, y, varying, notes
+def average_ranks(values: np.ndarray) -> np.ndarray:
+    """Ranks 1..n of the values, ties given the average of their ranks [-].
+
+    The numbers of ``scipy.stats.rankdata(values, method="average")`` (tested): ranks and
+    their averages are integers or halves, exact in floating point whichever sort finds
+    them; an unstable sort (the order within ties does not matter) is the faster one.
+    """
+    x = np.asarray(values, dtype=float).ravel()
+    n = x.size
+    order = np.argsort(x)
+    ordered = x[order]
+    starts = np.flatnonzero(np.concatenate(([True], ordered[1:] != ordered[:-1])))
+    ends = np.append(starts[1:], n)  # one past each run of ties
+    mean_rank = 0.5 * (starts + 1 + ends)  # (first + last) / 2, 1-based
+    ranks = np.empty(n)
+    ranks[order] = np.repeat(mean_rank, ends - starts)
+    return ranks
+
+
+class _RankedInputs:
+    """The checked inputs, and the ranks of the varying ones, computed once."""
+
+    def __init__(self, inputs: pd.DataFrame) -> None:
+        if not isinstance(inputs, pd.DataFrame):
+            raise InputError(f"inputs: expected a pandas DataFrame, got {type(inputs).__name__}")
+        columns = [str(c) for c in inputs.columns]
+        if len(set(columns)) != len(columns):
+            raise InputError(f"inputs: expected unique column names, got {columns}")
+        x = inputs.astype(float)
+        x.columns = columns
+        bad = ~np.isfinite(x.to_numpy())
+        if bad.any():
+            row, col = map(int, np.argwhere(bad)[0])
+            raise InputError(
+                f"inputs: non-finite value in column {x.columns[col]!r}, row {row}; expected finite numbers"
+            )
+        self.columns, self.n = columns, len(x)
+        # finite values: one distinct value when the least is the largest
+        constant = [c for c in columns if not len(x) or x[c].min() == x[c].max()]
+        self.varying = [c for c in columns if c not in constant]
+        self.notes = []
+        if constant:
+            self.notes.append(
+                "constant input columns (no variation, coefficient undefined, NaN): "
+                + ", ".join(constant)
+            )
+        self.ranks = {c: average_ranks(x[c].to_numpy()) for c in self.varying}
+
+    def output(self, output: np.ndarray) -> tuple[np.ndarray, list[str], bool]:
+        """The output checked, the notes of this pair, and whether it varies."""
+        y = np.asarray(output, dtype=float).ravel()
+        if y.size != self.n:
+            raise InputError(f"output: expected {self.n} values (one per input row), got {y.size}")
+        if not np.isfinite(y).all():
+            row = int(np.flatnonzero(~np.isfinite(y))[0])
+            raise InputError(f"output: non-finite value at row {row}; expected finite numbers")
+        varies = bool(y.size) and bool(y.min() != y.max())
+        notes = list(self.notes) + ([] if varies else ["constant output (coefficients undefined, all NaN)"])
+        return y, notes, varies
 
 
 def _result(columns, values: dict[str, float], notes: list[str], name: str) -> pd.Series:
@@ -100,16 +129,7 @@ def spearman(inputs: pd.DataFrame, output: np.ndarray) -> pd.Series:
         Coefficient per input column, in [-1, 1] [-]; NaN for constant columns (listed in
         ``attrs["notes"]``) and for all columns when the output is constant.
     """
-    x, y, varying, notes = _prepare(inputs, output)
-    values: dict[str, float] = {}
-    if varying and np.unique(y).size > 1:
-        ry = stats.rankdata(y)
-        ry -= ry.mean()
-        for c in varying:
-            rx = stats.rankdata(x[c].to_numpy())
-            rx -= rx.mean()
-            values[c] = float(rx @ ry / np.sqrt((rx @ rx) * (ry @ ry)))
-    return _result(x.columns, values, notes, "spearman")
+    return rank_correlations(inputs, {"y": output})["y"][0]
 
 
 def partial_rank_correlation(inputs: pd.DataFrame, output: np.ndarray) -> pd.Series:
@@ -142,16 +162,48 @@ def partial_rank_correlation(inputs: pd.DataFrame, output: np.ndarray) -> pd.Ser
     the same least-squares fit in normal-equation form. Cost O(n k^2) for n cases and
     k inputs, plus the ranking.
     """
-    x, y, varying, notes = _prepare(inputs, output)
-    values: dict[str, float] = {}
-    if varying and np.unique(y).size > 1:
-        z = np.column_stack([stats.rankdata(x[c].to_numpy()) for c in varying] + [stats.rankdata(y)])
+    return rank_correlations(inputs, {"y": output})["y"][1]
+
+
+def rank_correlations(inputs: pd.DataFrame, outputs: Mapping[str, np.ndarray]) -> dict[str, tuple[pd.Series, pd.Series]]:
+    """Spearman's coefficient and the PRCC of each output with each input, the inputs
+    ranked once for all (:func:`spearman`, :func:`partial_rank_correlation`).
+
+    Parameters
+    ----------
+    inputs : pandas.DataFrame
+        One column per sampled input, one row per case [any units].
+    outputs : mapping of str to array_like
+        Output name -> one value per case [any unit].
+
+    Returns
+    -------
+    dict
+        Output name -> (Spearman, PRCC), each a Series per input column [-] as the two
+        functions return it.
+    """
+    ranked = _RankedInputs(inputs)
+    return {name: _correlations(ranked, output) for name, output in outputs.items()}
+
+
+def _correlations(ranked: _RankedInputs, output: np.ndarray) -> tuple[pd.Series, pd.Series]:
+    y, notes, varies = ranked.output(output)
+    rho: dict[str, float] = {}
+    prcc: dict[str, float] = {}
+    prcc_notes = list(notes)
+    if ranked.varying and varies:
+        ranks_y = average_ranks(y)
+        ry = ranks_y - ranks_y.mean()
+        for c in ranked.varying:
+            rx = ranked.ranks[c] - ranked.ranks[c].mean()
+            rho[c] = float(rx @ ry / np.sqrt((rx @ rx) * (ry @ ry)))
+        z = np.column_stack([ranked.ranks[c] for c in ranked.varying] + [ranks_y])
         z -= z.mean(axis=0)  # centring removes the intercept of every regression
         s = z.T @ z
-        k = len(varying)
+        k = len(ranked.varying)
         iy = k
         collinear = []
-        for j, c in enumerate(varying):
+        for j, c in enumerate(ranked.varying):
             others = [i for i in range(k) if i != j]
             ab = [j, iy]
             s_ab = s[np.ix_(ab, ab)]
@@ -162,10 +214,10 @@ def partial_rank_correlation(inputs: pd.DataFrame, output: np.ndarray) -> pd.Ser
             if s_ab[0, 0] <= _COLLINEAR_RTOL * s[j, j] or s_ab[1, 1] <= _COLLINEAR_RTOL * s[iy, iy]:
                 collinear.append(c)
                 continue
-            values[c] = float(np.clip(s_ab[0, 1] / np.sqrt(s_ab[0, 0] * s_ab[1, 1]), -1.0, 1.0))
+            prcc[c] = float(np.clip(s_ab[0, 1] / np.sqrt(s_ab[0, 0] * s_ab[1, 1]), -1.0, 1.0))
         if collinear:
-            notes.append(
+            prcc_notes.append(
                 "PRCC undefined (NaN) where the input's or the output's ranks are a linear "
                 "function of the other inputs' ranks (a residual vanishes): " + ", ".join(collinear)
             )
-    return _result(x.columns, values, notes, "prcc")
+    return (_result(ranked.columns, rho, notes, "spearman"), _result(ranked.columns, prcc, prcc_notes, "prcc"))
