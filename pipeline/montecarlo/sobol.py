@@ -6,6 +6,10 @@ load is the model's times a log-Student-t factor, which has no variance (its log
 has one for more than 2 degrees of freedom): a variance decomposition of the load itself
 would estimate a quantity that does not exist, and its indices would wander with the
 seed. On ln(load) the model-form factor is one additive term among the inputs' effects.
+Where the factor an output carries has 2 degrees of freedom or fewer, ln of it has no
+variance either, and that output gets no indices, with the reason
+(:func:`missing_log_variance`); under the reconstruction scheme the inflation time
+carries no factor and keeps its indices (:mod:`pipeline.stats.existence`).
 
 Each index comes with its 95 % bootstrap interval (SALib's ``S1_conf``, ``ST_conf``,
 half-widths); one whose interval is wider than the index itself (2 conf > |index|) is
@@ -31,7 +35,7 @@ References
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -44,6 +48,7 @@ from pipeline.experiments.sampling import cases_from_uniforms
 from pipeline.model.inputs import DEFAULT_POST_INFLATION, MONTE_CARLO_MODE
 from pipeline.montecarlo.evaluate import simulate_cases
 from pipeline.params import load_params
+from pipeline.stats.existence import factor_df, moments_exist
 
 OUTPUTS = (("peak_force_N", "fx_max"), ("inflation_time_s", "t_inflation"))
 #: Prefix of an output's name in the Sobol' file: the indices are of its logarithm.
@@ -102,6 +107,32 @@ def sobol_indices(
     return result
 
 
+def missing_log_variance(record: Mapping[str, Any] | None, kind: str) -> str | None:
+    """Why ln of an output has no variance, or None where it has one.
+
+    Parameters
+    ----------
+    record : the experiment's ``model_form`` record (None or not applied: no factor).
+    kind : "force" (the peak force) or "time" (the inflation time).
+
+    Returns
+    -------
+    str or None: the reason where the output carries a log-Student-t model-form factor
+    of df <= 2 (:func:`pipeline.stats.existence.moments_exist`); None otherwise, the
+    inflation time under the reconstruction scheme included (no time factor: its
+    C_R / C_D leaves it bounded on the inflated cases, :mod:`pipeline.stats.existence`).
+    """
+    record = record or {}
+    if not record.get("applied") or (kind == "time" and record.get("scheme") == "reconstruction"):
+        return None
+    df = factor_df(record, kind)
+    if moments_exist(df, 2, log=True):
+        return None
+    return (f"no indices: the {'peak force' if kind == 'force' else 'inflation time'} carries a log-Student-t "
+            f"model-form factor of {df:g} degrees of freedom, so its logarithm has no variance (it needs df > 2) "
+            "and a share of that variance does not exist")
+
+
 def experiment_sobol(experiment: Experiment, n_base: int, seed: int | None = None,
                      mode: str = MONTE_CARLO_MODE, post_inflation: float = DEFAULT_POST_INFLATION) -> dict[str, Any]:
     """Sobol' indices of ln(peak force [N]) and ln(inflation time [s]) over an experiment's
@@ -124,6 +155,16 @@ def experiment_sobol(experiment: Experiment, n_base: int, seed: int | None = Non
         return out
 
     result = sobol_indices(columns, model, n_base, experiment.seed if seed is None else seed)
+    for name, kind in (("peak_force_N", "force"), ("inflation_time_s", "time")):
+        reason = missing_log_variance(experiment.model_form, kind)
+        entry = result.get(LOG_PREFIX + name)
+        if reason is not None and entry is not None:
+            # the indices would estimate shares of a variance that does not exist
+            entry["note"] = reason
+            for key in ("S1", "S1_conf", "ST", "ST_conf"):
+                entry[key] = {n: float("nan") for n in columns}
+            for key in ("S1_settled", "ST_settled"):
+                entry[key] = {n: False for n in columns}
     result["output_transform"] = OUTPUT_TRANSFORM
     result["experiment"] = experiment.name
     result["dispersed"] = dict(zip(columns, experiment.dispersed))

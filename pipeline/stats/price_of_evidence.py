@@ -107,7 +107,8 @@ def factored_loads_at_the_top(peaks: np.ndarray, u: np.ndarray, cell: np.ndarray
     -------
     numpy.ndarray: one load per inflated case [N].
     """
-    law = np.exp(m + scale * special.stdtrit(nu, _U_GRID))  # scipy.stats.t.ppf's own function
+    with np.errstate(over="ignore"):  # an end beyond the float range is inf: a bracket that admits its cases
+        law = np.exp(m + scale * special.stdtrit(nu, _U_GRID))  # scipy.stats.t.ppf's own function
     law[0], law[-1] = 0.0, math.inf  # the factor's ends at u = 0 and 1 (stdtrit gives inf at both)
     last = _U_GRID.size - 1
     lower = peaks * law[np.maximum(cell - 1, 0)] * (1.0 - _BRACKET_MARGIN)

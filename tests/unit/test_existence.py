@@ -93,3 +93,82 @@ def test_a_quantity_whose_factor_is_one_throughout_keeps_its_moments():
     assert "mean" in metrics["inflation_time_s"] and "moments_omitted" not in metrics["inflation_time_s"]
     assert "mean" not in metrics["peak_force_N"] and metrics["peak_force_N"]["factor_df"] == 19.0
     assert metrics["uncertainty_scheme"] == "reconstruction"
+
+
+# --- Student's t: the moment of order r exists only for r < df (Johnson, Kotz and
+# Balakrishnan, Continuous Univariate Distributions, Vol. 2, Ch. 28), where
+# E|T|^r = df^(r/2) Gamma((r+1)/2) Gamma((df-r)/2) / (sqrt(pi) Gamma(df/2)).
+def _abs_moment_closed_form(df: float, r: float) -> float:
+    return math.exp(0.5 * r * math.log(df) + math.lgamma((r + 1) / 2) + math.lgamma((df - r) / 2)
+                    - 0.5 * math.log(math.pi) - math.lgamma(df / 2))
+
+
+def _tail_mass(df: float, r: float, low: float) -> float:
+    """int_low^(2 low) |t|^r f(t) dt: tends to 0 as low grows exactly when E|T|^r exists."""
+    from scipy import integrate, stats
+
+    return integrate.quad(lambda t: t**r * stats.t.pdf(t, df), low, 2 * low, limit=200)[0]
+
+
+@pytest.mark.parametrize("df", [0.8, 1.0, 1.5, 2.0, 2.5, 3.0, 5.0, 19.0])
+@pytest.mark.parametrize("r", [1.0, 2.0, 3.0])
+def test_moments_of_ln_exist_below_the_degrees_of_freedom(df, r):
+    from scipy import integrate, stats
+
+    from pipeline.stats.existence import moments_exist
+
+    exists = moments_exist(df, r, log=True)
+    assert exists == (r < df)
+    # the tail of the integral: vanishing where the moment exists, not where it does not
+    ratio = _tail_mass(df, r, 1e6) / _tail_mass(df, r, 1e2)
+    assert (ratio < 0.5) == exists
+    if exists:
+        numeric = 2 * integrate.quad(lambda t: t**r * stats.t.pdf(t, df), 0, np.inf, limit=400)[0]
+        assert numeric == pytest.approx(_abs_moment_closed_form(df, r), rel=1e-5)
+
+
+@pytest.mark.parametrize("df", [1.0, 5.0, 19.0, 100.0])
+def test_a_factor_exp_of_a_student_t_has_no_mean_for_any_df(df):
+    # E[exp(s T)]: the integrand exp(s t) f(t) grows without bound in t for every finite df
+    from scipy import stats
+
+    from pipeline.stats.existence import moments_exist
+
+    assert not moments_exist(df, 1) and not moments_exist(df, 2)
+    assert moments_exist(math.inf, 2) and moments_exist(math.inf, 2, log=True)
+    t = np.array([1e2, 1e3, 1e4])
+    with np.errstate(over="ignore"):
+        log_integrand = 0.3 * t + stats.t.logpdf(t, df)
+    assert np.all(np.diff(log_integrand) > 0)
+
+
+def test_a_factored_load_of_huge_values_warns_of_nothing():
+    # the std of a factored load does not exist: it is not computed, so values whose
+    # square overflows give no warning (the overflow of numpy's var was the symptom)
+    import warnings
+
+    frame = _factored(4096, 1.5, seed=3)
+    frame["peak_force_N"] *= 1e160
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        metrics = envelope_metrics(frame, model_form=_record(1.5))
+    force = metrics["peak_force_N"]
+    assert "std" not in force and "mean" not in force
+    assert force["mean_ln"] == pytest.approx(np.log(frame["peak_force_N"].to_numpy()).mean(), rel=1e-12)
+    assert force["std_ln"] is None  # df 1.5: ln of it has no variance
+    assert metrics["moments_existence"]["peak_force_N"].startswith("the load carries")
+    assert metrics["moments_existence"]["peak_force_model_N"].startswith("no model-form factor")
+
+
+def test_sobol_gives_no_indices_where_ln_of_the_output_has_no_variance():
+    from pipeline.montecarlo.sobol import missing_log_variance
+
+    residual = {"applied": True, "scheme": "residual_factor",
+                "factors": {"force": {"df": 2.0}, "time": {"df": 9.0}}}
+    assert "no variance" in missing_log_variance(residual, "force")
+    assert missing_log_variance(residual, "time") is None
+    reconstruction = {"applied": True, "scheme": "reconstruction", "df": 1.5}
+    assert "1.5 degrees of freedom" in missing_log_variance(reconstruction, "force")
+    # no time factor under the reconstruction: ln t_i is bounded on the inflated cases
+    assert missing_log_variance(reconstruction, "time") is None
+    assert missing_log_variance({"applied": False}, "force") is None

@@ -67,3 +67,21 @@ def test_failures_count_as_exceedances_and_too_many_leave_no_design_load():
 
 def test_a_record_without_a_factor_gives_nothing():
     assert design_load_by_test_count(np.ones(10), np.ones(10, bool), {"applied": False}) == []
+
+
+@pytest.mark.parametrize("nu, n_failed, seed", [(19.0, 0, 1), (11.0, 40, 2), (1.5, 0, 3), (2.0, 3000, 4)])
+def test_the_bracketed_quantiles_give_the_design_load_of_the_exact_ones_to_the_bit(nu, n_failed, seed):
+    # reference: every factor by scipy's Student-t quantile, the design load of them all
+    from scipy import special
+
+    from pipeline.stats.design_load import design_load_value
+    from pipeline.stats.price_of_evidence import _U_GRID, factored_loads_at_the_top
+
+    rng = np.random.default_rng(seed)
+    peaks = rng.lognormal(11.0, 0.2, 60_000)
+    u = np.random.default_rng(seed + 100).random(peaks.size)
+    exact = peaks * np.exp(M + S * special.stdtrit(nu, u))
+    cell = np.searchsorted(_U_GRID, u, side="right") - 1
+    loads = factored_loads_at_the_top(peaks, u, cell, M, S, nu, n_failed)
+    assert design_load_value(loads, n_failed) == design_load_value(exact, n_failed)
+    assert np.all(loads <= exact)  # the others only from below
