@@ -210,8 +210,8 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
     """
     record = dict(model_form or {})
     applied = bool(record.get("applied")) and MODEL_FORM_COLUMN in results.columns
-    status = results["status"].to_numpy()
-    inflated = status == "inflated"
+    status = results["status"]
+    inflated = (status == "inflated").to_numpy(dtype=bool)
     n_failed = int((~inflated).sum())
     metrics: dict[str, Any] = {}
     existence: dict[str, str] = {}
@@ -338,7 +338,7 @@ def outside_data_metrics(results: pd.DataFrame, flags: pd.DataFrame | None, metr
         return {FRACTION_OUTSIDE_KEY: None, OUTSIDE_AT_DESIGN_LOAD_KEY: None}
     flagged = flags["outside_data_range"].to_numpy(dtype=bool)
     text = flags["outside_data_inputs"].to_numpy()
-    inflated = results["status"].to_numpy() == "inflated"
+    inflated = (results["status"] == "inflated").to_numpy(dtype=bool)
 
     def at_or_above(value: Any, column: str) -> dict[str, Any] | None:
         if value is None or column not in results.columns:
@@ -362,7 +362,7 @@ def outside_data_metrics(results: pd.DataFrame, flags: pd.DataFrame | None, metr
 def convergence_table(results: pd.DataFrame, q: float = 99.865, n_points: int = 20) -> pd.DataFrame:
     """P99.865 (by default) of each quantity against the number of cases, in case order."""
     frames = []
-    inflated = results["status"].to_numpy() == "inflated"
+    inflated = (results["status"] == "inflated").to_numpy(dtype=bool)
     for name in (q for q in CONVERGENCE_QUANTITIES if q in results.columns):
         values = results[name].to_numpy(dtype=float)[inflated]
         values = values[np.isfinite(values)]

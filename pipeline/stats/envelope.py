@@ -138,9 +138,9 @@ def status_counts(status: np.ndarray) -> dict[str, int]:
     status : array_like of str
         Status of each case.
     """
-    import pandas as pd  # a hash count: no sort of the strings
-
-    counts = pd.Series(np.asarray(status, dtype=object).ravel()).value_counts(sort=False)
+    # a hash count: no sort of the strings
+    series = status if isinstance(status, pd.Series) else pd.Series(np.asarray(status, dtype=object).ravel())
+    counts = series.value_counts(sort=False)
     pairs = [(str(k), int(v)) for k, v in counts.items()]
     return dict(sorted(pairs, key=lambda kv: (-kv[1], kv[0])))
 

@@ -92,7 +92,12 @@ class _RankedInputs:
                 "constant input columns (no variation, coefficient undefined, NaN): "
                 + ", ".join(constant)
             )
-        self.ranks = {c: average_ranks(x[c].to_numpy()) for c in self.varying}
+        # centred once for every output, one contiguous column each: the ranks' sums are
+        # exact, so each column's mean is the one a centring of the stacked matrix finds
+        self.centred = np.empty((self.n, len(self.varying)), order="F")
+        for j, c in enumerate(self.varying):
+            ranks = average_ranks(x[c].to_numpy())
+            self.centred[:, j] = ranks - ranks.mean()
 
     def output(self, output: np.ndarray) -> tuple[np.ndarray, list[str], bool]:
         """The output checked, the notes of this pair, and whether it varies."""
@@ -194,13 +199,17 @@ def _correlations(ranked: _RankedInputs, output: np.ndarray) -> tuple[pd.Series,
     if ranked.varying and varies:
         ranks_y = average_ranks(y)
         ry = ranks_y - ranks_y.mean()
-        for c in ranked.varying:
-            rx = ranked.ranks[c] - ranked.ranks[c].mean()
-            rho[c] = float(rx @ ry / np.sqrt((rx @ rx) * (ry @ ry)))
-        z = np.column_stack([ranked.ranks[c] for c in ranked.varying] + [ranks_y])
-        z -= z.mean(axis=0)  # centring removes the intercept of every regression
-        s = z.T @ z
         k = len(ranked.varying)
+        # the centred ranks of the inputs, then of the output: centring removes the
+        # intercept of every regression
+        z = np.empty((ranked.n, k + 1))
+        z[:, :k] = ranked.centred
+        z[:, k] = ry
+        ryy = ry @ ry
+        for j, c in enumerate(ranked.varying):
+            rx = ranked.centred[:, j]
+            rho[c] = float(rx @ ry / np.sqrt((rx @ rx) * ryy))
+        s = z.T @ z
         iy = k
         collinear = []
         for j, c in enumerate(ranked.varying):

@@ -111,3 +111,24 @@ def test_input_errors():
         spearman(x, np.array([1.0, 2.0, 3.0]))
     with pytest.raises(InputError):
         spearman(pd.DataFrame({"a": [1.0, 2.0]}), np.array([1.0, 2.0, 3.0]))
+
+
+def test_average_ranks_are_scipys_with_ties():
+    from pipeline.stats.sensitivity import average_ranks
+
+    rng = np.random.default_rng(7)
+    for x in (rng.normal(size=1001), rng.integers(0, 20, size=5000).astype(float),
+              np.array([3.0, 1.0, 3.0, 3.0, -0.0, 0.0]), np.array([]), np.array([2.5])):
+        assert np.array_equal(average_ranks(x), stats.rankdata(x, method="average"))
+
+
+def test_ranking_once_gives_each_function_its_own_numbers():
+    from pipeline.stats.sensitivity import rank_correlations
+
+    x, y = _linear_case(n=3000, seed=8, noise=0.5)
+    both = rank_correlations(x, {"a": y, "b": -np.exp(y)})
+    for name, out in (("a", y), ("b", -np.exp(y))):
+        pd.testing.assert_series_equal(both[name][0], spearman(x, out))
+        pd.testing.assert_series_equal(both[name][1], partial_rank_correlation(x, out))
+    # a decreasing transform of the output flips every coefficient's sign
+    np.testing.assert_allclose(both["b"][0], -both["a"][0], atol=1e-12)
