@@ -16,17 +16,19 @@ and a variance for df > 2 [1, Sec. 28.2]. So for a factored load:
 Which quantities carry such a factor (the envelope's ``FACTORED``): the load and the load
 factors under both schemes; the inflation time only under the residual-factor scheme
 (its time factor T). Under the reconstruction scheme the inflation time carries none, and
-its C_R / C_D, though log-Student-t in its law, leaves every moment of it in place: a case
-inflates only with C_R / C_D above the opening limit (below it the canopy cannot stay
-open: invalid input) and below the ratio at which the system stalls before full inflation
-(the force of a faster opening stops it first; a stall is a failure, counted as such);
-on that bounded range t_i* is bounded, above by its finite value at the opening limit
-(t_i* tends to it, it does not diverge: 161.3 at the default experiment's nominal point)
-and below by its value at the stall, and a bounded variable has every moment.
-The same holds for the model's own force (``peak_force_model_N``), which grows about as
-(C_R / C_D)^2 towards the stall but is bounded below it. The df then decides only how
-often a case fails at either end, not which moments exist; :data:`MOMENTS_EXIST_REASON`
-says so in envelope.json's ``moments_existence``.
+its C_R / C_D, though log-Student-t in its law, leaves every moment of it in place. A case
+inflates only between two ratios: below the lower one (0.5035 at the default experiment's
+nominal point, under the opening limit 0.538: the canopy's momentum carries it open a
+little below the ratio at which it could stay open) it never reaches full inflation
+(collapsed, or not inflated by t_max), above the upper one (between 100 and 200 there) the
+system stalls first under the force of a faster opening; both are failures, counted as
+such. On that range t_i* is bounded: it falls as C_R / C_D rises and tends to a finite
+value at the lower end (580.6 there; it does not diverge), and on every inflated case it
+is below the integration's t_max besides. A bounded variable has every moment, and so has
+its logarithm. The same holds for the model's own force (``peak_force_model_N``), which
+grows about as (C_R / C_D)^2 towards the stall but is bounded below it. The df then
+decides only how often a case fails at either end, not which moments exist;
+:data:`MOMENTS_EXIST_REASON` says so in envelope.json's ``moments_existence``.
 
 A parametric limit is never given without the test of the tail it rests on:
 :func:`upper_tail_test` counts the cases above the fitted model's 99 % and 99.865 %
@@ -88,8 +90,10 @@ NO_MOMENTS_REASON = ("the load carries a log-Student-t model-form factor F: F an
                      "they exist (mean for df > 1, variance and lognormal limits for df > 2)")
 #: Why a quantity without a model-form factor keeps its moments (see the module notes).
 MOMENTS_EXIST_REASON = ("no model-form factor: a function of the case's inputs, bounded on the cases that "
-                        "inflate (under the reconstruction scheme C_R / C_D, log-Student-t in its law, lies "
-                        "between the opening limit and the stall on every inflated case); every moment exists")
+                        "inflate (under the reconstruction scheme C_R / C_D, log-Student-t in its law, lies on "
+                        "every inflated case between the ratio below which the canopy never opens fully and the "
+                        "one above which the system stalls, where t_i* and the model's force are bounded); "
+                        "every moment exists")
 #: Keys a factored load's summary never carries.
 _MOMENT_KEYS = ("mean", "std")
 

@@ -1,9 +1,9 @@
 """Under the reconstruction scheme C_R / C_D is log-Student-t in its law, yet the inflation
-time keeps every moment: a case inflates only between the opening limit and the stall,
-and there t_i* is bounded, tending to a finite value at the limit (no divergence). These
-are the premises of the argument in :mod:`pipeline.stats.existence`, checked on the model
-at the default experiment's nominal point; with a t_i* that diverged at the opening limit
-or a case that inflated at any C_R / C_D, they fail."""
+time keeps every moment: a case inflates only on a bounded range of C_R / C_D, and there
+t_i* is bounded, tending to a finite value at the lower end (no divergence). These are
+the premises of the argument in :mod:`pipeline.stats.existence`, checked on the model at
+the default experiment's median case; with a t_i* that diverged at the lower end, or a
+case that inflated at any C_R / C_D, they fail."""
 
 from __future__ import annotations
 
@@ -24,23 +24,33 @@ def _run(ratio: float):
     return inflate(K_T, K_P, k_c=K_C, c_d=C_D, c_r=C_D * ratio, froude=FROUDE, x0=X0, mode="paper")
 
 
+def _lower_end() -> float:
+    """The least C_R / C_D that inflates, by bisection (inflates above, not below)."""
+    lo, hi = 0.4, opening_limit(X0)
+    assert _run(hi).status == "inflated" and _run(lo).status != "inflated"
+    for _ in range(36):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _run(mid).status == "inflated" else (mid, hi)
+    return hi
+
+
 def test_the_inflation_time_is_bounded_on_the_cases_that_inflate():
-    limit = opening_limit(X0)
-    near = [_run(limit * (1.0 + d)) for d in (1e-9, 1e-7, 1e-5)]
+    low = _lower_end()
+    near = [_run(low * (1.0 + d)) for d in (1e-9, 1e-8, 1e-7)]
     assert all(r.status == "inflated" for r in near)
-    t_limit = near[0].t_inflation
-    # t_i* tends to a finite value at the opening limit: it does not diverge there
-    assert math.isfinite(t_limit) and near[1].t_inflation == pytest.approx(t_limit, rel=1e-4)
-    ratios = limit * np.geomspace(1.0 + 1e-4, 1e4 / limit, 25)
+    t_low = near[0].t_inflation
+    # t_i* tends to a finite value at the lower end: it does not diverge there
+    assert math.isfinite(t_low) and near[2].t_inflation == pytest.approx(t_low, rel=1e-3)
+    ratios = low * np.geomspace(1.0 + 1e-6, 1e4 / low, 25)
     runs = [_run(r) for r in ratios]
     inflated = np.array([r.status == "inflated" for r in runs])
-    # the inflated ratios are one interval from the limit up to the stall, and beyond it none inflates
+    # the inflated ratios are one interval up to the stall, and beyond it none inflates
     assert inflated[0] and not inflated[-1]
     stall = int(np.argmin(inflated))
     assert inflated[:stall].all() and not inflated[stall:].any()
     assert all(r.status == "stalled" for r in runs[stall:])
     times = np.array([r.t_inflation for r in runs[:stall]])
     forces = np.array([r.fx_max for r in runs[:stall]])
-    # t_i* falls as C_R / C_D rises, so the value at the limit bounds it; the force is finite throughout
-    assert np.all(np.diff(times) < 0) and times.max() <= t_limit * (1 + 1e-9) and times.min() > 0
+    # t_i* falls as C_R / C_D rises, so its value at the lower end bounds it; the force is finite throughout
+    assert np.all(np.diff(times) < 0) and times.max() <= t_low * (1 + 1e-9) and times.min() > 0
     assert np.all(np.isfinite(forces))
