@@ -16,7 +16,10 @@ peak force times the case's model-form factor (:mod:`pipeline.physics.model_form
 ``design_load_N`` is the design-load statistic of it; ``design_load_model_only_N`` is the
 same statistic of ``peak_force_model_N``, the model's alone. A factored quantity (the
 load, the inflation time, the load factors) has no mean or variance: its summary gives
-only the statistics that exist (:func:`pipeline.stats.existence.existing_statistics`).
+only the statistics that exist (:func:`pipeline.stats.existence.existing_statistics`; those
+that do not are not computed either), and ``moments_existence`` says per quantity why its
+moments are given or left out (under the reconstruction scheme the inflation time carries
+no factor and keeps them: :mod:`pipeline.stats.existence`).
 Where the experiment record says ``design_load_available: false``, ``design_load_N`` is
 null with the record's reason. Cases flagged outside the test data
 (``outside_data_range`` of cases.parquet) are counted over all cases and among those at
