@@ -309,7 +309,9 @@ def band_part(grids: BandGrids, counts: list[np.ndarray], n_cases: int) -> dict[
 def merged_bands(bands_dir: str | os.PathLike) -> dict[str, QuantileBands]:
     """The force-history accumulators of every chunk (parts of :func:`band_part`),
     merged (exact, order independent)."""
-    merged: dict[str, QuantileBands] = {}
+    # per band: its edges, the running sum of the slots (int64) and of the cases; one
+    # accumulator at the end (integer sums are exact: the same as merging one per part)
+    sums: dict[str, list] = {}
     for part in sorted(Path(bands_dir).glob("part-*.npz")):
         with np.load(part) as data:
             grouped: dict[str, dict[str, np.ndarray]] = {}
@@ -320,6 +322,14 @@ def merged_bands(bands_dir: str | os.PathLike) -> dict[str, QuantileBands]:
             if set(arrays) != set(BAND_PART_FIELDS):
                 raise InputError(f"{part}: {key}: expected the fields {', '.join(BAND_PART_FIELDS)}, "
                                  f"got {', '.join(sorted(arrays))} (rerun simulate)")
-            acc = QuantileBands.from_counts(arrays["edges"], arrays["slots"], int(arrays["n_cases"]))
-            merged[key] = acc if key not in merged else merged[key].merge(acc)
-    return merged
+            if key not in sums:
+                QuantileBands.from_counts(arrays["edges"], arrays["slots"], 0)  # checks the first part's shapes
+                sums[key] = [arrays["edges"], arrays["slots"].astype(np.int64), int(arrays["n_cases"])]
+                continue
+            edges, total, _ = sums[key]
+            if (not np.array_equal(edges, arrays["edges"]) or arrays["slots"].shape != total.shape
+                    or not np.issubdtype(arrays["slots"].dtype, np.integer)):
+                raise InputError(f"{part}: {key}: other bin edges or grid than the first part's (rerun simulate)")
+            total += arrays["slots"]
+            sums[key][2] += int(arrays["n_cases"])
+    return {key: QuantileBands.from_counts(edges, total, n) for key, (edges, total, n) in sums.items()}
