@@ -52,7 +52,7 @@ from pipeline.stats import (
     percentile_ci_order_statistics,
     summarize,
 )
-from pipeline.stats.envelope import status_counts, values_with_status
+from pipeline.stats.status import status_counts, values_with_status
 from pipeline.stats.design_load import (
     C_X_PLAUSIBLE_MAX,
     DESIGN_LOAD_BASIS,

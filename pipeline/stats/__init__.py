@@ -7,6 +7,7 @@ Pure functions over arrays (no file I/O):
   confidence intervals and their convergence with the number of cases.
 - :mod:`pipeline.stats.sensitivity`: Spearman and partial rank correlation coefficients.
 - :mod:`pipeline.stats.design_load`: the design load's statistic and the cases it needs.
+- :mod:`pipeline.stats.status`: the successful cases' values and the count of every status.
 - :mod:`pipeline.stats.keys`: the key grammar of a summary (``p99_865``, ``tl_99_865_90``).
 - :mod:`pipeline.stats.quantile_bands`: mergeable fixed-bin histograms for percentile
   bands of force histories over any number of cases in bounded memory.
@@ -32,7 +33,7 @@ _HOMES: dict[str, str] = {
     "partial_rank_correlation": "pipeline.stats.sensitivity",
     "percentile_ci_order_statistics": "pipeline.stats.envelope",
     "spearman": "pipeline.stats.sensitivity",
-    "split_by_status": "pipeline.stats.envelope",
+    "split_by_status": "pipeline.stats.status",
     "summarize": "pipeline.stats.envelope",
     "tolerance_lower_index": "pipeline.stats.order_statistics",
     "tolerance_lower_limit": "pipeline.stats.order_statistics",
