@@ -17,17 +17,12 @@ from pipeline.cli import main
 from pipeline.model import inflate_batch
 from pipeline.model.inputs import MODEL_INPUTS
 from pipeline.physics import atmosphere
+from tests.fixtures_params import params_text
 
 RAW = Path(__file__).resolve().parents[2] / "data" / "raw"
 
-PARAMS = """\
-calibration:
-  n_bootstrap: 200
-  b_r_trade: [1.0]
-compare:
-  n_k_p: 5
-  n_k_t: 5
-"""
+#: The shipped settings with a short bootstrap and a small compare grid.
+PARAMS = params_text(calibration={"n_bootstrap": 200, "b_r_trade": [1.0]}, compare={"n_k_p": 5, "n_k_t": 5})
 
 #: Table 1, row 2: the 12.19 m DGB flight at 42.7 km and Mach 1.91, k_t = 134, k_p = 16.
 ROW = 2
