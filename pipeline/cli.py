@@ -1,4 +1,5 @@
-"""Command line: ``python -m pipeline STAGE ...``, one sub-command per DVC stage.
+"""Command line: ``python -m pipeline STAGE ...``, one sub-command per DVC stage, and the
+commands ``case`` (one opening in engineering units) and ``quick`` (a quick look).
 
 Each stage module in :mod:`pipeline.stages` defines ``HELP`` (one line), ``DESCRIPTION``
 (its inputs and outputs), ``add_arguments(parser)`` and ``run(args) -> int``; the stage
@@ -26,6 +27,8 @@ STAGES: list[tuple[str, str]] = [
     ("sobol", "pipeline.stages.sobol"),
     ("record", "pipeline.stages.record"),
     ("report", "pipeline.stages.report"),
+    # commands outside dvc.yaml
+    ("case", "pipeline.stages.case"),
 ]
 
 

@@ -178,7 +178,7 @@ def run_model_rows(cases: pd.DataFrame, runnable: np.ndarray) -> pd.DataFrame:
     ``not_run`` for the others."""
     result = pd.DataFrame({"status": ["not_run"] * len(cases), "t_inflation": np.nan, "fx_max": np.nan})
     if runnable.any():
-        ran = inflate_batch(cases[runnable].reset_index(drop=True))
+        ran = inflate_batch(cases[runnable].reset_index(drop=True), mode="paper")
         idx = np.flatnonzero(runnable)
         result.loc[idx, "status"] = ran["status"].to_numpy()
         inflated = ran["status"].to_numpy() == "inflated"

@@ -69,7 +69,7 @@ def inflation_time_curve(
         "c_d": c_d, "c_r": c_r_over_c_d * c_d, "b_x": b_x, "b_r": b_r, "froude": froude,
         "x0": x0, "r0": r0,
     })
-    return pd.concat([cases, inflate_batch(cases)], axis=1)
+    return pd.concat([cases, inflate_batch(cases, mode="paper")], axis=1)
 
 
 def peak_force_curve(
@@ -93,7 +93,7 @@ def peak_force_curve(
     k_p = k_p_over_k_t * k_t
     cases = pd.DataFrame({"k_t": k_t, "k_p": k_p, "k_c": 0.5 * k_p, "c_d": c_d,
                           "c_r": c_r_over_c_d * c_d, **kwargs})
-    return pd.concat([cases, inflate_batch(cases)], axis=1)
+    return pd.concat([cases, inflate_batch(cases, mode="paper")], axis=1)
 
 
 def run_curves(params_path: str | os.PathLike, out_path: str | os.PathLike) -> str:

@@ -100,7 +100,7 @@ from pipeline.analysis import comparison as cmp
 from pipeline.analysis.reconstruction import opening_limit, reconstruct_tests
 from pipeline.contracts.calibration import Calibration
 from pipeline.contracts.type_fits import BY_TYPE_C_D_RULE
-from pipeline.model.inputs import DEFAULT_MODE
+from pipeline.model.inputs import PAPER_MODE
 
 #: One-sided probability of the design load's percentile, P99.865 (the 3-sigma point).
 P99865 = 0.99865
@@ -313,7 +313,7 @@ def _reconstruction_scheme(kind: str, joint: Mapping[str, Any], calibration: Cal
         # the distribution's mass below the opening limit: draws there cannot open, though
         # every test of the type did (no test is reconstructed there)
         "c_r_over_c_d_opening_limit": limit, "p_below_opening_limit": below,
-        "held": held, "c_d_rule": BY_TYPE_C_D_RULE, "mode": DEFAULT_MODE,
+        "held": held, "c_d_rule": BY_TYPE_C_D_RULE, "mode": PAPER_MODE,
         "per_test": per_test,
         "method": (
             "Each test reconstructed on its own: C_R/C_D the root (brentq) of the model's t_i* at the test's k_t, "
@@ -461,7 +461,7 @@ def model_form_evidence(predictions: pd.DataFrame, calibration: Calibration,
         }
     return {
         "c_d_rule": BY_TYPE_C_D_RULE,
-        "mode": DEFAULT_MODE,
+        "mode": PAPER_MODE,
         "min_force_tests": s.min_force_tests,
         "min_time_tests": calibration.min_time_tests,
         "pooling": _pooling_block(predictions, pooled, joint),

@@ -129,7 +129,7 @@ def log_inflation_time(ratios: np.ndarray, conditions: InflationConditions) -> n
         for i in range(m * n):
             result = inflate(
                 k_t[i], k_p[i], k_c=k_c[i], c_d=c_d[i], c_r=c_r[i], b_x=c.b_x, b_r=c.b_r,
-                froude=c.froude, x0=c.x0, r0=c.r0,
+                froude=c.froude, x0=c.x0, r0=c.r0, mode="paper",
             )
             t[i] = result.t_inflation if result.inflated else math.nan
     else:
@@ -137,7 +137,7 @@ def log_inflation_time(ratios: np.ndarray, conditions: InflationConditions) -> n
             "k_t": k_t, "k_p": k_p, "k_c": k_c, "c_d": c_d, "c_r": c_r, "b_x": c.b_x,
             "b_r": c.b_r, "froude": c.froude, "x0": c.x0, "r0": c.r0,
         })
-        out = inflate_batch(cases)
+        out = inflate_batch(cases, mode="paper")
         t = np.where(out["status"].to_numpy() == "inflated", out["t_inflation"].to_numpy(float), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.log(t).reshape(m, n)

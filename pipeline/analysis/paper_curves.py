@@ -47,7 +47,7 @@ def inflation_time_curves(
             "k_t": np.full(k_p.shape, np.inf), "k_p": k_p, "k_c": k_c_over_k_p * k_p,
             "c_d": c_d, "c_r": ratio * c_d, **model_inputs,
         })
-        res = inflate_batch(cases)
+        res = inflate_batch(cases, mode="paper")
         out[f"t_inflation_{label}"] = np.where(res["status"] == "inflated", res["t_inflation"], np.nan)
     return out
 
@@ -94,7 +94,7 @@ def peak_force_curves(
             "k_t": k_t, "k_p": k_p, "k_c": k_c_over_k_p * k_p, "c_d": c_d,
             "c_r": c_r_over_c_d * c_d, **model_inputs,
         })
-        res = inflate_batch(cases)
+        res = inflate_batch(cases, mode="paper")
         out[f"fx_max_{mach_label(mach)}"] = np.where(res["status"] == "inflated", res["fx_max"], np.nan)
     return out
 

@@ -51,9 +51,9 @@ from pipeline.model.results import (
     result_columns,
     result_label_columns,
     results_frame,
+    status_reasons,
 )
 from pipeline.model.parameters import MODE_CODES, PARAMETER_SLOTS, parameter_matrix
-from pipeline.model.validity import invalid_input_reasons
 
 if TYPE_CHECKING:  # pandas takes 0.2 s to import: only the functions returning a DataFrame do
     import pandas as pd
@@ -117,8 +117,10 @@ class InflationResult:
     gamma_end_rad : trajectory angle at the end [rad].
     fx_end : f_x at the end [-].
     n_steps, n_rejected, n_rhs : accepted steps, rejected steps, right-hand-side evaluations.
-    invalid_input_reason : for the status ``invalid_input``, which input is out of which
-        bound (:func:`pipeline.model.validity.invalid_input_reasons`); "" otherwise.
+    status_reason : "" for an inflated case; otherwise the input and the bound behind its
+        status (:func:`pipeline.model.results.status_reasons`: for ``invalid_input``
+        which input is out of which bound, for ``collapsed`` C_R / C_D against the
+        opening limit).
     history : DataFrame with columns t, x_f, dxf_dt, r_c, drc_dt, gamma_rad, f_x, phase
         (0 opening, 1 held at full inflation) on the requested grid, or None.
     """
@@ -142,7 +144,7 @@ class InflationResult:
     n_steps: int
     n_rejected: int
     n_rhs: int
-    invalid_input_reason: str = ""
+    status_reason: str = ""
     history: pd.DataFrame | None = field(default=None, repr=False)
 
     @property
@@ -155,9 +157,9 @@ def _result(status_code: int, out: np.ndarray, history: pd.DataFrame | None, p: 
     for name in COUNT_COLUMNS:
         values[name] = int(values[name])
     values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN:CONTINUED_COLUMN + 1])[0])
-    reason = str(invalid_input_reasons(p)[0]) if status_code == _k.ST_INVALID_INPUT else ""
+    reason = str(status_reasons(p[None, :], np.array([status_code]), out[None, :])[0])
     return InflationResult(status=STATUS_NAMES[int(status_code)], history=history,
-                           invalid_input_reason=reason, **values)
+                           status_reason=reason, **values)
 
 
 def inflate(
@@ -221,8 +223,9 @@ def inflate(
     max_steps : most accepted steps.
     collapse_fraction : the canopy counts as collapsed when r_c <= collapse_fraction * r0.
     stall_velocity_ratio : the system counts as stalled when dx_f/dt* falls to this [-].
-    mode : "paper" (stop at full inflation, as [1]) or "continued" (beyond [1]: then hold
-        the canopy at r_c = 1 and integrate on); see :data:`MODES`.
+    mode : "continued" (the default, the Monte Carlo's; beyond [1]: after full inflation
+        hold the canopy at r_c = 1 and integrate on) or "paper" (stop at full inflation,
+        as [1]); see :data:`MODES`. t_i* and f_x0 are the same in both.
     post_inflation : length of the continued mode's held phase over t_i* [-], >= 0: it
         ends at t* = (1 + post_inflation) t_i* (or earlier at a stall, slack lines, t_max).
     history : False for none; True for 201 points from 0 to the end; an integer for that
@@ -230,8 +233,8 @@ def inflate(
 
     Returns
     -------
-    InflationResult; status ``invalid_input`` (with ``invalid_input_reason``) for an
-    input out of its domain.
+    InflationResult; status ``invalid_input`` (with its ``status_reason``) for an input
+    out of its domain.
 
     Raises
     ------
@@ -273,7 +276,7 @@ def numerics(settings: Mapping[str, float | str]) -> dict[str, float | str]:
     return inputs.check_numbers({name: settings.get(name, default) for name, default in NUMERICS_DEFAULTS.items()})
 
 
-def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
+def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray], mode: str = inputs.DEFAULT_MODE,
                      **settings: float | str) -> np.ndarray:
     """The kernel's parameter matrix (n, N_PARAMS) for the rows of ``cases``.
 
@@ -281,7 +284,8 @@ def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
     case. Columns named as :data:`INPUT_DEFAULTS` are read; missing optional ones take
     their defaults. ``settings`` are those of :data:`NUMERICS_DEFAULTS` (defaults where
     absent); columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them row by
-    row when present. Raises KeyError for a missing required column, InputError for a
+    row when present; ``mode`` as in :func:`inflate` (default the Monte Carlo's
+    "continued"). Raises KeyError for a missing required column, InputError for a
     column or a setting that is not an input (a misspelled ``C_R`` would otherwise run
     with the default c_r).
     """
@@ -293,11 +297,11 @@ def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray],
         completed = complete_inputs(columns)
     except KeyError as exc:
         raise KeyError(f"inflate_batch: {exc.args[0]} (a column of cases)") from None
-    values = completed | numerics(settings) | {k: v for k, v in columns.items() if k in ROW_NUMERICS}
+    values = completed | numerics({**settings, "mode": mode}) | {k: v for k, v in columns.items() if k in ROW_NUMERICS}
     return parameter_matrix(values, len(columns["k_t"]))
 
 
-def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
+def inflate_batch(cases: pd.DataFrame, mode: str = inputs.DEFAULT_MODE, **settings: float | str) -> pd.DataFrame:
     """Integrate every row of ``cases``, in parallel over rows (numba ``prange``).
 
     Parameters
@@ -305,19 +309,19 @@ def inflate_batch(cases: pd.DataFrame, **settings: float | str) -> pd.DataFrame:
     cases : one row per case, columns named as the arguments of :func:`inflate`
         (``k_t`` and ``k_p`` required; missing optional columns take the defaults of
         :data:`INPUT_DEFAULTS`, e.g. ``k_c`` = k_p / 2, ``c_r`` = 0.77 c_d, ``gamma0`` = 0).
-    settings : rtol, atol, t_max, max_steps, collapse_fraction, stall_velocity_ratio, mode,
-        post_inflation, as in :func:`inflate` (defaults :data:`NUMERICS_DEFAULTS`: the
-        paper mode); columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them
-        row by row.
+    mode : "continued" (the default, the Monte Carlo's) or "paper", as in :func:`inflate`.
+    settings : rtol, atol, t_max, max_steps, collapse_fraction, stall_velocity_ratio,
+        post_inflation, as in :func:`inflate` (defaults :data:`NUMERICS_DEFAULTS`);
+        columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them row by row.
 
     Returns
     -------
     DataFrame with the index and order of ``cases``: ``status``, the columns of
-    :data:`RESULT_COLUMNS` and ``invalid_input_reason`` (:func:`results_frame`). The
+    :data:`RESULT_COLUMNS` and ``status_reason`` (:func:`results_frame`). The
     thread count is numba's (``numba.set_num_threads``);
     the numbers do not depend on it.
     """
-    params = batch_parameters(cases, **settings)
+    params = batch_parameters(cases, mode=mode, **settings)
     out, status = run_kernel(params)
     return results_frame(out, status, params, cases.index)
 
@@ -342,13 +346,13 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
                         time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
                         force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
                         counts: Sequence[np.ndarray], factored: FactoredBands | None = None,
-                        **settings: float | str) -> pd.DataFrame:
+                        mode: str = inputs.DEFAULT_MODE, **settings: float | str) -> pd.DataFrame:
     """:func:`inflate_batch`, and the histograms of every case's force on band grids,
     from one integration per case (dense output at the grid points).
 
     Parameters
     ----------
-    cases, settings : as for :func:`inflate_batch`.
+    cases, mode, settings : as for :func:`inflate_batch`.
     grid_t_star : ascending grid of t* [-].
     grid_time : ascending grid of time in any unit (e.g. [s]); case i's t* is
         grid_time * time_to_t_star[i].
@@ -369,7 +373,7 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
     -------
     The results DataFrame of :func:`inflate_batch`, bit-identical to it.
     """
-    params = batch_parameters(cases, **settings)
+    params = batch_parameters(cases, mode=mode, **settings)
     out, status = run_kernel_bands(params, grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
                                    force_scale, fx_edges, force_edges, counts, factored=factored)
     return results_frame(out, status, params, cases.index)
@@ -386,6 +390,7 @@ def inflate_batch_history(
     cases: pd.DataFrame,
     grid: np.ndarray,
     normalized: bool = False,
+    mode: str = inputs.DEFAULT_MODE,
     **settings: float | str,
 ) -> tuple[pd.DataFrame, np.ndarray]:
     """Results and time histories of every row of ``cases`` on a grid.
@@ -398,7 +403,7 @@ def inflate_batch_history(
         or to 1 + post_inflation in the continued mode; each case is then integrated
         twice: once to find its t_i*, once to record).
         Grid points below zero are skipped.
-    settings : as for :func:`inflate_batch` (the mode among them).
+    mode, settings : as for :func:`inflate_batch`.
 
     Returns
     -------
@@ -406,7 +411,7 @@ def inflate_batch_history(
     :data:`HISTORY_COLUMNS`; NaN where a case had ended or, when normalized, where a case
     did not inflate).
     """
-    params = batch_parameters(cases, **settings)
+    params = batch_parameters(cases, mode=mode, **settings)
     out, status, hist = run_kernel_history(params, grid, normalized)
     return results_frame(out, status, params, cases.index), hist
 

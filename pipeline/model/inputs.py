@@ -78,10 +78,12 @@ MODES: dict[str, str] = {
     "continued": "after full inflation hold the canopy at r_c = 1 and integrate on to "
                  "t* = (1 + post_inflation) t_i*",
 }
-DEFAULT_MODE = "paper"
-#: The mode of a Monte Carlo run (stage simulate) and of its Sobol' design: the load of a
-#: case is the peak of its whole history.
-MONTE_CARLO_MODE = "continued"
+#: The default of every model entry point: the mode of a Monte Carlo run (stage simulate)
+#: and of its Sobol' design, where the load of a case is the peak of its whole history.
+#: The paper's analyses (compare, calibrate, curves) pass PAPER_MODE by name.
+DEFAULT_MODE = "continued"
+MONTE_CARLO_MODE = DEFAULT_MODE
+PAPER_MODE = "paper"
 #: Length of the continued mode's held phase, as a multiple of t_i* [-]: as long again
 #: as the opening, which every default case needs for its force to pass its peak.
 DEFAULT_POST_INFLATION = 1.0

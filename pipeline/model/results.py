@@ -7,22 +7,23 @@ names), so that a table of a million cases is written without a Python string pe
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pipeline.model import kernel as _k
-from pipeline.model.inputs import COUNT_COLUMNS, RESULT_COLUMNS
+from pipeline.model.inputs import COUNT_COLUMNS, RESULT_COLUMNS, STATUS_MEANINGS
 from pipeline.model.labels import Labels
-from pipeline.model.validity import invalid_input_reasons
+from pipeline.model.validity import invalid_input_reasons, opening_limit
 
 if TYPE_CHECKING:  # pandas takes 0.2 s to import: only the functions returning a DataFrame do
     import pandas as pd
 
 __all__ = ["CONTINUED_COLUMN", "CONTINUED_LABELS", "CONTINUED_STATUS_NAMES", "NOT_CONTINUED",
            "STATUS_LABELS", "STATUS_NAMES", "Labels", "as_text", "continued_status_labels",
-           "continued_status_names", "result_columns", "result_label_columns", "results_frame", "status_labels"]
+           "continued_status_names", "result_columns", "result_label_columns", "results_frame", "status_labels", "status_reasons"]
 
 #: Status of a case, by the kernel's code (meanings in :data:`pipeline.model.inputs.STATUS_MEANINGS`).
 STATUS_NAMES: dict[int, str] = {
@@ -116,14 +117,57 @@ def _by_column(rows: np.ndarray, block: int = 1024) -> np.ndarray:
 
 def results_frame(out: np.ndarray, status: np.ndarray, params: np.ndarray, index: pd.Index) -> pd.DataFrame:
     """The batch's results as a DataFrame (:func:`result_columns`), with the column
-    ``invalid_input_reason``: for an ``invalid_input`` case which input is out of which
-    bound (:func:`pipeline.model.validity.invalid_input_reasons`), "" for the others."""
+    ``status_reason`` (:func:`status_reasons`): "" for an inflated case, otherwise which
+    input and which bound lie behind its status."""
     import pandas as pd
 
     frame = pd.DataFrame(result_columns(out, status), index=index)
-    reasons = np.full(len(frame), "", dtype=object)
-    invalid = status == _k.ST_INVALID_INPUT
-    if invalid.any():
-        reasons[invalid] = invalid_input_reasons(params[invalid])
-    frame["invalid_input_reason"] = reasons
+    frame["status_reason"] = status_reasons(params, status, out)
     return frame
+
+
+def status_reasons(params: np.ndarray, status: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Why each case ended as it did: "" for an inflated case, otherwise the input and
+    the bound behind its status (column ``status_reason`` of the results).
+
+    Parameters
+    ----------
+    params : the kernel's parameter matrix (n, N_PARAMS).
+    status : the kernel's status codes (n,).
+    out : the kernel's results (n, N_OUT).
+
+    Returns
+    -------
+    numpy.ndarray of str (object), shape (n,):
+
+    - ``invalid_input``: :func:`pipeline.model.validity.invalid_input_reasons`;
+    - ``collapsed``: C_R / C_D against the opening limit
+      (:func:`pipeline.model.validity.opening_limit`): below it the canopy cannot stay
+      open; above it the collapse came in the opening's transient;
+    - ``geometry_impossible``: x0 against 1 + pi/2, where the cone-sphere of Eq. 6 exists
+      at full inflation;
+    - ``held_phase_failed``: how the held phase ended;
+    - the other statuses: their meaning (:data:`pipeline.model.inputs.STATUS_MEANINGS`).
+    """
+    p = np.atleast_2d(np.asarray(params, dtype=float))
+    status = np.asarray(status)
+    reasons = np.full(status.shape[0], "", dtype=object)
+    for row in np.flatnonzero(status != _k.ST_INFLATED):
+        code = int(status[row])
+        if code == _k.ST_INVALID_INPUT:
+            reasons[row] = invalid_input_reasons(p[row:row + 1])[0]
+        elif code == _k.ST_COLLAPSED:
+            ratio = p[row, _k.P_C_R] / p[row, _k.P_C_D] if p[row, _k.P_C_D] > 0 else math.inf
+            limit = float(opening_limit(p[row, _k.P_X0]))
+            where = f"the opening limit {limit:.3g} (1 / (2 cos theta) at x0 {p[row, _k.P_X0]:.3g})"
+            reasons[row] = (f"c_r_over_c_d {ratio:.3g} below {where}" if ratio < limit else
+                            f"c_r_over_c_d {ratio:.3g} above {where}: a collapse in the opening's transient")
+        elif code == _k.ST_GEOMETRY_IMPOSSIBLE:
+            reasons[row] = (f"x0 {p[row, _k.P_X0]:.4g}: the cone-sphere of Eq. 6 exists to full inflation only if "
+                            f"x0 > 1 + pi/2 = {1 + 0.5 * math.pi:.4g}")
+        elif code == _k.ST_HELD_PHASE_FAILED:
+            ended = continued_status_names(out[row:row + 1, CONTINUED_COLUMN])[0]
+            reasons[row] = f"the held phase ended by {ended}"
+        else:
+            reasons[row] = STATUS_MEANINGS[STATUS_NAMES[code]]
+    return reasons

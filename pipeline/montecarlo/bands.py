@@ -277,7 +277,7 @@ class BandPass:
     def results(self) -> LabelledColumns:
         """The results of every case, once every block has run
         (:func:`pipeline.montecarlo.evaluate.case_result_labels`)."""
-        return case_result_labels(self.cases, self.out, self.status)
+        return case_result_labels(self.cases, self.out, self.status, self.params)
 
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],

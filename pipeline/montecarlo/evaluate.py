@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, TypeAlias
 import numpy as np
 
 from pipeline.model import api as model_api
+from pipeline.model.results import status_reasons
 from pipeline.model.inputs import (
     DEFAULT_MODE,
     DEFAULT_POST_INFLATION,
@@ -57,23 +58,30 @@ def simulate_case_columns(cases: Columns, mode: str = DEFAULT_MODE,
     """:func:`simulate_cases` on a table of cases, its results as one array per column."""
     params = model_api.batch_parameters(model_columns(cases), mode=mode,
                                         post_inflation=post_inflation)
-    return case_result_columns(cases, *model_api.run_kernel(params))
+    return case_result_columns(cases, *model_api.run_kernel(params), params)
 
 
-def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
+def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray,
+                        params: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The results of ``cases`` from the kernel's results and status codes (row by row,
-    :func:`pipeline.model.api.run_kernel`), one array per column: case_id, status, the
-    model's results, their dimensional forms and the model-form factors applied to the
+    :func:`pipeline.model.api.run_kernel`), one array per column: case_id, status,
+    status_reason (:func:`pipeline.model.results.status_reasons`, from the kernel's
+    parameter matrix ``params``, built from the cases when None), the model's results, their dimensional forms and the model-form factors applied to the
     loads (:func:`pipeline.physics.model_form.model_form_columns`), and the loads' opening
     and payload load factors (:func:`pipeline.physics.load_factors.load_factor_columns`)."""
-    return model_api.as_text(case_result_labels(cases, out, status))
+    return model_api.as_text(case_result_labels(cases, out, status, params))
 
 
-def case_result_labels(cases: Columns, out: np.ndarray, status: np.ndarray) -> LabelledColumns:
+def case_result_labels(cases: Columns, out: np.ndarray, status: np.ndarray,
+                       params: np.ndarray | None = None) -> LabelledColumns:
     """:func:`case_result_columns` with the statuses as :class:`pipeline.model.labels.Labels`
     (written to Parquet without a Python string per case)."""
+    if params is None:
+        params = model_api.batch_parameters(model_columns(cases))
+    labelled = model_api.result_label_columns(out, status)
     columns: LabelledColumns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
-                                **model_api.result_label_columns(out, status)}
+                                "status": labelled.pop("status"),
+                                "status_reason": status_reasons(params, status, out), **labelled}
     columns.update(dimensional_columns(columns, cases, columns["status"].equals("inflated")))
     n = len(columns["case_id"])
     factors = [case_factor(cases, name, n) for name in MODEL_FORM_INPUTS]

@@ -59,7 +59,7 @@ if TYPE_CHECKING:  # the readers of results into DataFrames import it: simulate 
     import pandas as pd
 
 #: Columns of a results part, with units.
-RESULT_UNITS = {"case_id": "1", "status": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS,
+RESULT_UNITS = {"case_id": "1", "status": "", "status_reason": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS,
                 **LOAD_FACTOR_RESULTS}
 
 
