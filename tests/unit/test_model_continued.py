@@ -21,7 +21,7 @@ from tests.domain_cases import regression_cases
 from tests.reference_model import held_accelerations, solve_continued_reference
 
 def test_paper_mode_new_columns_equal_the_papers():
-    got = inflate_batch(regression_cases(150))
+    got = inflate_batch(regression_cases(150), mode="paper")
     np.testing.assert_array_equal(got["fx_peak"], got["fx_max"])
     np.testing.assert_array_equal(got["t_fx_peak"], got["t_fx_max"])
     assert set(got["continued_status"]) == {"not_continued"}
@@ -35,7 +35,7 @@ def test_paper_mode_new_columns_equal_the_papers():
 
 def test_the_opening_is_the_same_in_both_modes():
     cases = regression_cases(150)
-    paper = inflate_batch(cases)
+    paper = inflate_batch(cases, mode="paper")
     continued = inflate_batch(cases, mode="continued")
     for name in ("status", "t_inflation", "fx_max", "t_fx_max", "fx_at_inflation",
                  "x_f_at_inflation", "velocity_ratio_at_inflation"):
@@ -133,7 +133,7 @@ def test_history_phase_and_normalized_grid_past_full_inflation():
         assert finite.all()  # the held phase reaches t* = 2 t_i*
         phase = hist[i, :, 7]
         np.testing.assert_array_equal(phase, np.where(hist[i, :, 0] <= t_i, 0.0, 1.0))
-    _, paper = api.inflate_batch_history(cases, grid, normalized=True)
+    _, paper = api.inflate_batch_history(cases, grid, normalized=True, mode="paper")
     assert np.isnan(paper[:, grid > 1.0, 0]).all() and (paper[:, grid <= 1.0, 7] == 0).all()
 
 
@@ -208,7 +208,7 @@ def test_slack_lines_can_also_end_the_held_phase():
 def test_a_held_phase_that_fails_makes_the_case_fail():
     # The opening takes n steps in the paper mode; in the continued mode the step limit
     # then falls inside the held phase: the case has no peak over its history.
-    opening = inflate(20.0, 2.0)
+    opening = inflate(20.0, 2.0, mode="paper")
     assert opening.status == "inflated"
     limit = opening.n_steps + 3
     failed = inflate(20.0, 2.0, mode="continued", max_steps=limit)
@@ -219,3 +219,16 @@ def test_a_held_phase_that_fails_makes_the_case_fail():
                           mode="continued")
     assert list(batch["status"]) == ["held_phase_failed", "inflated"]
     assert list(batch["continued_status"]) == ["step_limit", "end_reached"]
+
+
+def test_every_model_entry_point_names_its_mode_default_the_monte_carlos():
+    import inspect
+
+    from pipeline.montecarlo import evaluate
+
+    for function in (inflate, inflate_batch, api.inflate_batch_bands, api.inflate_batch_history,
+                     api.batch_parameters, evaluate.simulate_cases, evaluate.simulate_case_columns):
+        assert inspect.signature(function).parameters["mode"].default == "continued", function.__name__
+    # the default runs the held phase: the history goes past full inflation
+    result = inflate(20.0, 2.0)
+    assert result.continued_status == "end_reached" and result.t_end > result.t_inflation

@@ -82,19 +82,30 @@ def test_a_misspelled_column_or_argument_is_refused_not_defaulted():
         api.inflate(20.0, 2.0, zzz=1.0)
 
 
-def test_invalid_input_says_which_input_and_which_bound():
-    assert api.inflate(20.0, 2.0).invalid_input_reason == ""
-    assert api.inflate(math.inf, 1.0, r0=1.5).invalid_input_reason == "r0 must lie in (0, 1)"
-    assert api.inflate(0.4, 1.0).invalid_input_reason == "k_t must be at least k_p"
-    assert api.inflate(10.0, 1.0, k_c=2.0).invalid_input_reason == "k_c must not exceed k_p"
-    assert api.inflate(10.0, 1.0, c_r=-0.1).invalid_input_reason == "c_r must be >= 0"
+def test_invalid_input_says_which_input_which_bound_and_its_value():
+    assert api.inflate(20.0, 2.0).status_reason == ""
+    assert api.inflate(math.inf, 1.0, r0=1.5).status_reason == "r0 must lie in (0, 1), got 1.5"
+    assert api.inflate(0.4, 1.0).status_reason == "k_t must be at least k_p, got 0.4"
+    assert api.inflate(10.0, 1.0, k_c=2.0).status_reason == "k_c must not exceed k_p, got 2"
+    assert api.inflate(10.0, 1.0, c_r=-0.1).status_reason == "c_r must be >= 0, got -0.1"
     batch = api.inflate_batch(pd.DataFrame({"k_t": [20.0, 20.0, math.nan], "k_p": [2.0, -1.0, 1.0]}))
-    assert list(batch["invalid_input_reason"]) == ["", "k_p must be finite and >= 0", "an input is NaN"]
+    assert list(batch["status_reason"]) == ["", "k_p must be finite and >= 0, got -1", "an input is NaN"]
+
+
+def test_a_collapse_says_c_r_over_c_d_against_the_opening_limit():
+    # Steady state at full inflation needs C_R / C_D >= 1 / (2 cos theta), sin theta =
+    # 1 / (x0 - pi/2): 0.538 at the paper's x0 = 1.5 / 0.35 (MODEL.md, Eq. 9)
+    x0 = 1.5 / 0.35
+    limit = 1.0 / (2.0 * math.cos(math.asin(1.0 / (x0 - math.pi / 2))))
+    assert limit == pytest.approx(0.538, abs=5e-4)
+    result = api.inflate(math.inf, 1.0, c_d=1.1, c_r=0.45 * 1.1, x0=x0)
+    assert result.status == "collapsed"
+    assert result.status_reason.startswith(f"c_r_over_c_d 0.45 below the opening limit {limit:.3g}")
 
 
 def test_the_reasons_agree_with_the_kernel_case_by_case():
-    # every input pushed past a bound now and then: a reason exactly where the kernel
-    # says invalid_input
+    # every input pushed past a bound now and then: an invalid_input reason exactly where
+    # the kernel says invalid_input, a reason for every other status but inflated
     rng = np.random.default_rng(5)
     n = 400
     cases = pd.DataFrame({
@@ -109,7 +120,10 @@ def test_the_reasons_agree_with_the_kernel_case_by_case():
     got = api.inflate_batch(cases)
     invalid = (got["status"] == "invalid_input").to_numpy()
     assert 0 < invalid.sum() < n
-    np.testing.assert_array_equal(got["invalid_input_reason"].to_numpy() != "", invalid)
+    checks = ("must", "an input is NaN", "unknown mode", "all 0")
+    has_check = np.array([any(c in r for c in checks) for r in got["status_reason"]])
+    np.testing.assert_array_equal(has_check, invalid)
+    np.testing.assert_array_equal(got["status_reason"].to_numpy() != "", (got["status"] != "inflated").to_numpy())
 
 
 def test_status_codes_index_the_status_names():

@@ -206,7 +206,7 @@ def test_step_limit_and_t_max_end_with_a_status():
 def test_peak_is_located_inside_a_step():
     # f_x peaks well before full inflation when the system decelerates; the peak found
     # on the dense output must beat any sampled value of the history
-    res = inflate(0.62, 0.09, **PAPER, history=2001)
+    res = inflate(0.62, 0.09, **PAPER, mode="paper", history=2001)
     assert 0.0 < res.t_fx_max < res.t_inflation
     assert res.fx_max >= res.history["f_x"].max() - 1e-12
     assert res.fx_max - res.history["f_x"].max() < 1e-5 * res.fx_max
