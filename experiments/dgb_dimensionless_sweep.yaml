@@ -8,10 +8,11 @@ description: >-
 
 dimensionless:
   k_t: .inf                        # "infinite system mass condition" (the paper)
-  k_p:                             # spans Table 1's k_p (0.05 to 418) and Figs. 4-5
+  k_p:
     dist: log_uniform
     low: 0.05
     high: 500.0
+    reference: "spans Table 1's k_p (0.05 to 418) and the paper's Figs. 4-5"
   canopy_mass_fraction: 0.5        # k_c = k_p / 2 (canopy half the parachute mass)
   parachute_type: disk_gap_band    # C_D from the table at a subsonic Mach number, as the
   mach: 0.1                        # low-altitude DGB points the paper fitted C_R to

@@ -46,12 +46,12 @@ def _experiment(name: str, n: int, seed: int) -> dict:
         "parachute": {
             "type": "disk_gap_band",
             "d0_m": 12.19,
-            "mass_kg": {"dist": "truncated_normal", "mean": 14.1, "std": 0.42, "low": 12.8, "high": 15.4},
+            "mass_kg": {"dist": "truncated_normal", "mu": 14.1, "sigma": 0.42, "low": 12.8, "high": 15.4},
             "rp_over_d0": 0.35,
         },
         "forebody": {"mass_kg": 104.1},
         "deployment": {
-            "altitude_m": {"dist": "truncated_normal", "mean": 42700.0, "std": 1000.0,
+            "altitude_m": {"dist": "truncated_normal", "mu": 42700.0, "sigma": 1000.0,
                            "low": 39700.0, "high": 45700.0},
             "mach": {"dist": "uniform", "low": 1.8, "high": 2.0},
             "trajectory_angle_deg": 0.0,

@@ -66,7 +66,7 @@ def ratio_dispersion(value: float, ci95: Sequence[float] | None, where: str) -> 
     if ci95 is None or float(ci95[0]) == float(ci95[1]):
         return float(value)
     std = (float(ci95[1]) - float(ci95[0])) / (2.0 * float(special.ndtri(0.975)))  # z of 97.5 %
-    return parse_distribution({"dist": "truncated_normal", "mean": float(value), "std": std, "low": 0.0}, where)
+    return parse_distribution({"dist": "truncated_normal", "mu": float(value), "sigma": std, "low": 0.0}, where)
 
 
 def drop_constant_correlations(experiment: Experiment, inputs: dict[str, Any], notes: list[str]) -> tuple:
@@ -136,7 +136,7 @@ def resolve_calibration(experiment: Experiment, calibration_path: str | os.PathL
         record = {"used": True, "found": True, "path": str(calibration_path), "source": "calibration",
                   "c_d_rule": rule, "key": key, "value": value, "ci95": ci.to_list()}
         if isinstance(inputs[path_key], Distribution):
-            record.update(std=inputs[path_key].params["std"], distribution=inputs[path_key].to_dict())
+            record.update(std=inputs[path_key].params["sigma"], distribution=inputs[path_key].to_dict())
         else:
             notes.append(f"{calibration_path} gives an interval of zero width for {key}: "
                          f"c_r_over_c_d = {value:g}, not dispersed")

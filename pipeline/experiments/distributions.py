@@ -13,9 +13,10 @@ Kinds and their parameters (all in the unit of the field they disperse):
 kind               parameters                                       support
 =================  ==============================================  ======================
 normal             mean, std (> 0)                                  (-inf, inf)
-truncated_normal   mean, std (> 0), low (default -inf), high        [low, high]
-                   (default inf); mean and std are those of the
-                   normal before truncation
+truncated_normal   mu, sigma (> 0): the parent normal's location    [low, high]
+                   and scale, not the mean and standard deviation
+                   of the truncated one; low (default -inf), high
+                   (default inf): the bounds
 uniform            low, high                                        [low, high]
 log_uniform        low (> 0), high: ln X uniform                    [low, high]
 triangular         low, mode, high                                  [low, high]
@@ -31,6 +32,15 @@ gamma              shape (> 0), scale (> 0): density proportional   (0, inf)
 discrete           values, weights (default equal; sum to 1)        the values
 =================  ==============================================  ======================
 
+Any dispersion may carry ``reference: "..."``, the source of its numbers (or
+"assumption: ..."): data, not a comment, so that it survives ``dvc exp run -S`` (which
+rewrites the file without its comments) and is written into the experiment record and
+the report. A truncated normal whose truncation moves its mean by more than
+:data:`TRUNCATION_MEAN_SHIFT_SIGMA` sigma is said so by the sample stage
+(:meth:`Distribution.truncation_mean_shift`). The old spelling ``mean``/``std`` of a
+truncated normal is refused, naming ``mu``/``sigma``: its mean is not ``mu`` once it is
+truncated asymmetrically.
+
 References
 ----------
 .. [1] Virtanen, P. et al., "SciPy 1.0: fundamental algorithms for scientific computing
@@ -43,6 +53,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -58,7 +69,7 @@ from pipeline.experiments.student_t import STUDENT_T_TABLE_MIN_DF, U_MAX, U_MIN,
 #: Parameters of each kind: (required, optional with defaults).
 KINDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "normal": (("mean", "std"), {}),
-    "truncated_normal": (("mean", "std"), {"low": -math.inf, "high": math.inf}),
+    "truncated_normal": (("mu", "sigma"), {"low": -math.inf, "high": math.inf}),
     "uniform": (("low", "high"), {}),
     "log_uniform": (("low", "high"), {}),
     "triangular": (("low", "mode", "high"), {}),
@@ -67,6 +78,13 @@ KINDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "gamma": (("shape", "scale"), {}),
     "discrete": (("values",), {"weights": None}),
 }
+
+#: The key of a dispersion's source (any kind).
+REFERENCE = "reference"
+#: A truncation that moves the mean by more than this many sigma is said so [-].
+TRUNCATION_MEAN_SHIFT_SIGMA = 0.1
+#: The old spelling of a truncated normal's parameters, refused with the new one.
+OLD_TRUNCATED_NORMAL_KEYS = {"mean": "mu", "std": "sigma"}
 
 #: Tolerance on the sum of discrete weights.
 WEIGHT_SUM_TOLERANCE = 1e-6
@@ -100,6 +118,8 @@ class Distribution:
 
     kind: str
     params: Mapping[str, Any]
+    #: The source of the numbers (``reference:`` in the file), or None.
+    reference: str | None = field(default=None, compare=False)
     # Made on first use and kept: scipy's frozen distribution (cdf and moments).
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -140,8 +160,8 @@ class Distribution:
         if self.kind == "normal":
             return special.ndtri(u) * p["std"] + p["mean"]
         if self.kind == "truncated_normal":
-            x = truncated_normal_ppf(u, (p["low"] - p["mean"]) / p["std"], (p["high"] - p["mean"]) / p["std"])
-            return x * p["std"] + p["mean"]
+            x = truncated_normal_ppf(u, (p["low"] - p["mu"]) / p["sigma"], (p["high"] - p["mu"]) / p["sigma"])
+            return x * p["sigma"] + p["mu"]
         if self.kind == "uniform":
             return u * (p["high"] - p["low"]) + p["low"]
         if self.kind == "log_uniform":
@@ -197,6 +217,13 @@ class Distribution:
             return math.inf
         return float(self._frozen.std())
 
+    def truncation_mean_shift(self) -> float:
+        """(mean - mu) / sigma of a truncated normal [-]: how far its truncation moves its
+        mean from the parent's mu, in parent sigmas; 0 for every other kind."""
+        if self.kind != "truncated_normal":
+            return 0.0
+        return (self.mean() - self.params["mu"]) / self.params["sigma"]
+
     def median(self) -> float:
         """Median, in the unit of the field."""
         return float(self.ppf(np.array([0.5]))[0])
@@ -227,6 +254,8 @@ class Distribution:
         out: dict[str, Any] = {"dist": self.kind}
         for key, value in self.params.items():
             out[key] = list(value) if isinstance(value, (tuple, list, np.ndarray)) else value
+        if self.reference is not None:
+            out[REFERENCE] = self.reference
         return out
 
 
@@ -277,9 +306,9 @@ def _scipy_frozen(kind: str, p: Mapping[str, Any]):
     if kind == "normal":
         return stats.norm(loc=p["mean"], scale=p["std"])
     if kind == "truncated_normal":
-        a = (p["low"] - p["mean"]) / p["std"]
-        b = (p["high"] - p["mean"]) / p["std"]
-        return stats.truncnorm(a, b, loc=p["mean"], scale=p["std"])
+        a = (p["low"] - p["mu"]) / p["sigma"]
+        b = (p["high"] - p["mu"]) / p["sigma"]
+        return stats.truncnorm(a, b, loc=p["mu"], scale=p["sigma"])
     if kind == "uniform":
         return stats.uniform(loc=p["low"], scale=p["high"] - p["low"])
     if kind == "log_uniform":
@@ -326,8 +355,14 @@ def parse_distribution(spec: Mapping[str, Any], where: str, allow_inf_values: bo
             f"unknown distribution {kind!r} (expected one of: {', '.join(KINDS)})",
         )
     required, optional = KINDS[kind]
+    if kind == "truncated_normal" and any(k in spec for k in OLD_TRUNCATED_NORMAL_KEYS):
+        old = [k for k in OLD_TRUNCATED_NORMAL_KEYS if k in spec]
+        raise _fail(f"{where}.{old[0]}", "a truncated_normal is written with mu and sigma (the parent normal's "
+                                         "location and scale) and low, high (the bounds); rename "
+                                         + ", ".join(f"{k} to {OLD_TRUNCATED_NORMAL_KEYS[k]}" for k in old))
+    reference = _reference(spec, where)
     for key in spec:
-        if key != "dist" and key not in required and key not in optional:
+        if key not in ("dist", REFERENCE) and key not in required and key not in optional:
             allowed = ", ".join([*required, *optional])
             raise _fail(f"{where}.{key}", f"unknown field for a {kind} distribution (expected: {allowed})")
     for key in required:
@@ -335,7 +370,7 @@ def parse_distribution(spec: Mapping[str, Any], where: str, allow_inf_values: bo
             raise _fail(f"{where}.{key}", f"missing required field of a {kind} distribution")
 
     if kind == "discrete":
-        return _parse_discrete(spec, where, allow_inf_values)
+        return dataclasses.replace(_parse_discrete(spec, where, allow_inf_values), reference=reference)
 
     p: dict[str, float] = {}
     for key in required:
@@ -343,18 +378,19 @@ def parse_distribution(spec: Mapping[str, Any], where: str, allow_inf_values: bo
     for key, default in optional.items():
         p[key] = real_parameter(spec[key], where, key, allow_inf=True) if key in spec else default
 
-    if "std" in p and p["std"] <= 0:
-        raise _fail(f"{where}.std", f"std must be > 0, got {p['std']:g}")
+    for scale in ("std", "sigma"):
+        if scale in p and p[scale] <= 0:
+            raise _fail(f"{where}.{scale}", f"{scale} must be > 0, got {p[scale]:g}")
     if "low" in p and not p["low"] < p["high"]:
         raise _fail(f"{where}.low", f"lower bound {p['low']:g} is not below the upper bound {p['high']:g}")
     if kind == "truncated_normal":
         if p["low"] == math.inf or p["high"] == -math.inf:
             raise _fail(f"{where}.low", "truncation bounds must leave a non-empty interval")
-        a, b = (p["low"] - p["mean"]) / p["std"], (p["high"] - p["mean"]) / p["std"]
+        a, b = (p["low"] - p["mu"]) / p["sigma"], (p["high"] - p["mu"]) / p["sigma"]
         if normal_mass(a, b) <= 1e-12:
             raise _fail(
                 where,
-                f"[low, high] holds no probability of the normal (mean {p['mean']:g}, std {p['std']:g})",
+                f"[low, high] holds no probability of the normal (mu {p['mu']:g}, sigma {p['sigma']:g})",
             )
     if kind == "log_uniform" and p["low"] <= 0:
         raise _fail(f"{where}.low", f"a log_uniform lower bound must be > 0, got {p['low']:g}")
@@ -372,7 +408,18 @@ def parse_distribution(spec: Mapping[str, Any], where: str, allow_inf_values: bo
         if p["sigma_log"] <= 0:
             raise _fail(f"{where}.sigma_log", f"sigma_log must be > 0, got {p['sigma_log']:g}")
     ordered = {key: p[key] for key in (*required, *optional)}
-    return Distribution(kind, ordered)
+    return Distribution(kind, ordered, reference=reference)
+
+
+def _reference(spec: Mapping[str, Any], where: str) -> str | None:
+    """The dispersion's ``reference``: a non-empty text, or None when absent."""
+    if REFERENCE not in spec:
+        return None
+    value = spec[REFERENCE]
+    if not isinstance(value, str) or not value.strip():
+        raise _fail(f"{where}.{REFERENCE}", f"expected the source of the numbers as text (or \"assumption: ...\"), "
+                                            f"got {value!r}")
+    return value.strip()
 
 
 def _parse_discrete(spec: Mapping[str, Any], where: str, allow_inf: bool) -> Distribution:

@@ -204,7 +204,7 @@ def type_ratio(evidence: Mapping, path: str | os.PathLike, parachute_type: str, 
     record = {"used": True, "found": True, "path": str(path), "source": "model_form", "key": key, "c_d_rule": rule,
               "value": value, "ci95": ci95, "basis": node.get("basis"), "n": node.get("n")}
     if isinstance(dist, Distribution):
-        record.update(std=dist.params["std"], distribution=dist.to_dict())
+        record.update(std=dist.params["sigma"], distribution=dist.to_dict())
     return dist, record
 
 

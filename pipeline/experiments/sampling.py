@@ -41,6 +41,7 @@ References
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 import warnings
 from collections import deque
@@ -54,7 +55,7 @@ import pyarrow as pa
 from scipy import special
 
 from pipeline import io
-from pipeline.experiments.distributions import U_MAX, U_MIN, Distribution
+from pipeline.experiments.distributions import TRUNCATION_MEAN_SHIFT_SIGMA, U_MAX, U_MIN, Distribution
 from pipeline.experiments.domain import DOMAIN_COLUMNS, outside_data_flags
 from pipeline.experiments.fields import FIELDS, field_spec
 from pipeline.experiments.loading import load_experiment
@@ -65,6 +66,8 @@ from pipeline.physics.conditions import column_units, dimensionless_columns
 
 if TYPE_CHECKING:  # pandas is imported by the functions that return DataFrames, when they run
     import pandas as pd
+
+logger = logging.getLogger("pipeline.experiments")
 
 #: Rows per block (and per Parquet row group). Part of the definition of the Monte Carlo
 #: and Sobol' streams: changing it changes the Monte Carlo numbers.
@@ -392,6 +395,7 @@ def run_sample(
                                  model_form_path=model_form_path)
     experiment = experiment.with_sampling(n=n, seed=seed)
     experiment = check_case_count(experiment, "sampling.n" if n is None else "sampling.n (--n)")
+    experiment = note_truncations(experiment)
     out = Path(out_dir)
     io.check_free_space(out, cases_file_bytes(experiment), f"cases.parquet of {experiment.n} cases")
     created = not out.exists()
@@ -409,6 +413,25 @@ def run_sample(
     return (f"sample: {rows} cases of {experiment.name!r} ({experiment.method}, seed {experiment.seed}, "
             f"{len(experiment.dispersed)} dispersed inputs{ratio}; {model_form_line(experiment.model_form)}) "
             f"-> {out / 'cases.parquet'}")
+
+
+def note_truncations(experiment: Experiment) -> Experiment:
+    """The experiment with a note, also logged in one line, for each truncated normal
+    whose truncation moves its mean by more than :data:`TRUNCATION_MEAN_SHIFT_SIGMA`
+    sigma from the parent's mu (which is then not the mean of what is sampled)."""
+    notes = list(experiment.notes)
+    for path, value in experiment.inputs.items():
+        if not isinstance(value, Distribution) or value.kind != "truncated_normal":
+            continue
+        shift = value.truncation_mean_shift()
+        if abs(shift) > TRUNCATION_MEAN_SHIFT_SIGMA:
+            p = value.params
+            note = (f"{path}: the truncation to [{p['low']:g}, {p['high']:g}] moves the mean to {value.mean():.6g}, "
+                    f"{shift:+.2f} sigma from mu {p['mu']:g} (more than {TRUNCATION_MEAN_SHIFT_SIGMA:g} sigma): mu is "
+                    "the parent normal's location, not the mean sampled")
+            logger.warning("%s: %s", experiment.source, note)
+            notes.append(note)
+    return dataclasses.replace(experiment, notes=tuple(notes))
 
 
 def model_form_line(record: Mapping[str, Any]) -> str:

@@ -232,7 +232,7 @@ def test_an_experiment_then_restoring_the_baseline(repo):
     _git(repo, "commit", "-qm", "baseline", "--allow-empty")
     out = repo / "outputs" / NAME
     before = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
-    _dvc(repo, "exp", "run", "-S", f"experiments/{NAME}.yaml:deployment.altitude_m.mean=45000")
+    _dvc(repo, "exp", "run", "-S", f"experiments/{NAME}.yaml:deployment.altitude_m.mu=45000")
     changed = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
     assert not changed["peak_force_N"].equals(before["peak_force_N"])
     subprocess.run(["git", "checkout", "--", "experiments", "dvc.lock", "outputs", "metrics"], cwd=repo,

@@ -213,7 +213,7 @@ def scipy_distribution(spec) -> stats.rv_continuous:
         return stats.triang((spec["mode"] - spec["low"]) / width, loc=spec["low"], scale=width)
     if kind == "truncated_normal":
         low, high = spec.get("low", -np.inf), spec.get("high", np.inf)
-        mean, std = spec["mean"], spec["std"]
+        mean, std = spec["mu"], spec["sigma"]
         return stats.truncnorm((low - mean) / std, (high - mean) / std, loc=mean, scale=std)
     raise AssertionError(f"no scipy form here for {kind}")
 
@@ -228,7 +228,7 @@ def predictive_draws(rng: np.random.Generator) -> dict[str, float]:
     fit = evidence()["c_r_over_c_d"]
     lo, hi = fit["ci95"]
     draw["c_r_over_c_d"] = float(scipy_distribution(
-        {"dist": "truncated_normal", "mean": fit["value"], "std": (hi - lo) / (2 * 1.959964), "low": 0.0}
+        {"dist": "truncated_normal", "mu": fit["value"], "sigma": (hi - lo) / (2 * 1.959964), "low": 0.0}
     ).rvs(random_state=rng))
     force = evidence()["schemes"]["residual_factor"]["force"]
     t = stats.t(force["df"]).rvs(random_state=rng)

@@ -19,6 +19,7 @@ from pipeline.experiments import (
     uniforms,
     validate_experiment,
 )
+from pipeline.errors import InputError
 from pipeline.experiments.distributions import U_MIN
 
 N = 4000
@@ -34,7 +35,7 @@ def _draw(spec: dict, n: int = N, seed: int = 7) -> np.ndarray:
     [
         ({"dist": "normal", "mean": 3.0, "std": 2.0}, stats.norm(3.0, 2.0)),
         (
-            {"dist": "truncated_normal", "mean": 1.0, "std": 0.5, "low": 0.4, "high": 2.5},
+            {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.5, "low": 0.4, "high": 2.5},
             stats.truncnorm((0.4 - 1.0) / 0.5, (2.5 - 1.0) / 0.5, loc=1.0, scale=0.5),
         ),
         ({"dist": "uniform", "low": -2.0, "high": 5.0}, stats.uniform(-2.0, 7.0)),
@@ -61,7 +62,7 @@ def test_moments_from_definitions():
     logu = _draw({"dist": "log_uniform", "low": 0.05, "high": 500.0}, n=20000)
     # ln X uniform on [ln 0.05, ln 500]: a quarter of the points below 10^(-1.3 + 4/4).
     assert np.mean(logu < 0.5) == pytest.approx(0.25, abs=0.01)
-    trunc = _draw({"dist": "truncated_normal", "mean": 0.0, "std": 1.0, "low": 0.0}, n=20000)
+    trunc = _draw({"dist": "truncated_normal", "mu": 0.0, "sigma": 1.0, "low": 0.0}, n=20000)
     # Half-normal: mean sqrt(2/pi).
     assert trunc.min() >= 0.0
     assert trunc.mean() == pytest.approx(math.sqrt(2 / math.pi), abs=0.02)
@@ -130,7 +131,7 @@ def test_block_independence_and_determinism(method):
     exp = _experiment({
         "k_p": {"dist": "lognormal", "median": 10.0, "sigma_log": 0.5},
         "b_r": {"dist": "triangular", "low": 0.5, "mode": 1.0, "high": 2.0},
-        "r0": {"dist": "truncated_normal", "mean": 0.25, "std": 0.03, "low": 0.15, "high": 0.35},
+        "r0": {"dist": "truncated_normal", "mu": 0.25, "sigma": 0.03, "low": 0.15, "high": 0.35},
     }, method, seed=42)
     small = sample(exp, n=70000)
     large = sample(exp, n=100000)
@@ -254,12 +255,12 @@ def test_truncated_normal_and_log_student_t_agree_with_scipy():
     tails = np.exp(rng.uniform(math.log(1e-12), math.log(0.5), 20000))
     u = np.concatenate([rng.random(20000), tails, 1.0 - tails, [1e-12, 0.5, 1 - 1e-12, 0.0, U_MIN, U_MAX, 1.0]])
     specs = [
-        {"dist": "truncated_normal", "mean": 14.1, "std": 0.42, "low": 12.8, "high": 15.4},
-        {"dist": "truncated_normal", "mean": 0.0, "std": 1.0, "low": 0.5, "high": 3.0},
-        {"dist": "truncated_normal", "mean": 0.0, "std": 1.0, "low": -3.0, "high": -0.2},
-        {"dist": "truncated_normal", "mean": 1.0, "std": 0.2, "high": 1.1},
-        {"dist": "truncated_normal", "mean": 1.0, "std": 0.2, "low": 1.0},
-        {"dist": "truncated_normal", "mean": 0.8, "std": 0.02, "low": 0.0},
+        {"dist": "truncated_normal", "mu": 14.1, "sigma": 0.42, "low": 12.8, "high": 15.4},
+        {"dist": "truncated_normal", "mu": 0.0, "sigma": 1.0, "low": 0.5, "high": 3.0},
+        {"dist": "truncated_normal", "mu": 0.0, "sigma": 1.0, "low": -3.0, "high": -0.2},
+        {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.2, "high": 1.1},
+        {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.2, "low": 1.0},
+        {"dist": "truncated_normal", "mu": 0.8, "sigma": 0.02, "low": 0.0},
         {"dist": "log_student_t", "median": 1.05, "sigma_log": 0.12, "df": 9.0},
         {"dist": "log_student_t", "median": 0.9, "sigma_log": 0.05, "df": 4.0},
         {"dist": "log_student_t", "median": 1.2, "sigma_log": 0.3, "df": 7.0},
@@ -328,8 +329,8 @@ def test_inverse_cdfs_do_not_depend_on_the_array_they_are_computed_in():
     # place in it: what keeps the cases the same whatever the block or chunk size
     specs = [
         {"dist": "normal", "mean": 3.0, "std": 2.0},
-        {"dist": "truncated_normal", "mean": 14.1, "std": 0.42, "low": 12.8, "high": 15.4},
-        {"dist": "truncated_normal", "mean": 0.8, "std": 0.02, "low": 0.0},
+        {"dist": "truncated_normal", "mu": 14.1, "sigma": 0.42, "low": 12.8, "high": 15.4},
+        {"dist": "truncated_normal", "mu": 0.8, "sigma": 0.02, "low": 0.0},
         {"dist": "uniform", "low": -2.0, "high": 5.0},
         {"dist": "log_uniform", "low": 0.05, "high": 500.0},
         {"dist": "triangular", "low": 1.0, "mode": 1.5, "high": 4.0},
@@ -391,3 +392,37 @@ def test_the_default_chunk_is_one_row_group_of_the_cases_file():
     root = Path(__file__).resolve().parents[2]
     assert load_params(root / "params.yaml", "simulate")["chunk_size"] == SimulationSettings.chunk_size
     assert SimulationSettings.chunk_size == BLOCK_SIZE
+
+
+def test_a_truncated_normal_is_written_with_mu_and_sigma_and_the_old_spelling_is_refused():
+    with pytest.raises(InputError, match=r"t: x\.mean: a truncated_normal is written with mu and sigma.*rename mean to mu, "
+                                         r"std to sigma"):
+        parse_distribution({"dist": "truncated_normal", "mean": 80.0, "std": 5.0, "high": 80.5}, "t: x")
+    # mean and std stay the parameters of a normal, which they are
+    assert parse_distribution({"dist": "normal", "mean": 80.0, "std": 5.0}, "t: x").mean() == 80.0
+
+
+def test_the_truncation_mean_shift_against_the_textbook_formula():
+    # E[X] = mu + sigma (phi(a) - phi(b)) / (Phi(b) - Phi(a)) (Johnson, Kotz and
+    # Balakrishnan, Continuous Univariate Distributions, vol. 1, 2nd ed., 1994, Ch. 13)
+    mu, sigma, high = 80.0, 5.0, 80.5
+    b = (high - mu) / sigma
+    expected = -stats.norm.pdf(b) / stats.norm.cdf(b)
+    dist = parse_distribution({"dist": "truncated_normal", "mu": mu, "sigma": sigma, "high": high}, "t: x")
+    assert dist.truncation_mean_shift() == pytest.approx(expected, rel=1e-9)
+    assert mu + sigma * expected == pytest.approx(_draw({"dist": "truncated_normal", "mu": mu, "sigma": sigma,
+                                                         "high": high}, n=20000).mean(), abs=0.1)
+    symmetric = parse_distribution({"dist": "truncated_normal", "mu": 1.0, "sigma": 0.1, "low": 0.7, "high": 1.3},
+                                   "t: x")
+    assert abs(symmetric.truncation_mean_shift()) < 1e-12
+
+
+def test_a_reference_is_kept_as_data_on_any_kind():
+    spec = {"dist": "uniform", "low": 0.25, "high": 1.0, "reference": "the paper: B_x = 0.5; assumption: 0.25-1"}
+    dist = parse_distribution(spec, "t: x")
+    assert dist.reference == spec["reference"] and dist.to_dict()["reference"] == spec["reference"]
+    assert dist == parse_distribution({k: v for k, v in spec.items() if k != "reference"}, "t: x")
+    discrete = parse_distribution({"dist": "discrete", "values": [1.0, 2.0], "reference": "two sizes flown"}, "t: x")
+    assert discrete.to_dict()["reference"] == "two sizes flown"
+    with pytest.raises(InputError, match=r"t: x\.reference: expected the source"):
+        parse_distribution({**spec, "reference": 3}, "t: x")

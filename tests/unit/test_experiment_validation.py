@@ -22,7 +22,7 @@ BASE = {
     "parachute": {"type": "disk_gap_band", "d0_m": 12.19, "mass_kg": 14.1},
     "forebody": {"mass_kg": 104.1},
     "deployment": {
-        "altitude_m": {"dist": "truncated_normal", "mean": 42700.0, "std": 1000.0, "low": 39700.0, "high": 45700.0},
+        "altitude_m": {"dist": "truncated_normal", "mu": 42700.0, "sigma": 1000.0, "low": 39700.0, "high": 45700.0},
         "mach": 1.91,
     },
     "coefficients": {
@@ -89,13 +89,15 @@ REFUSALS = [
     ("parachute.d0_m", -12.19, "parachute.d0_m", "must be > 0"),
     ("parachute.d0_m", "twelve", "parachute.d0_m", "expected a number"),
     ("coefficients.b_x", {"dist": "uniform", "low": 1.0, "high": 0.5}, "coefficients.b_x.low", "not below"),
-    ("coefficients.b_x", {"dist": "truncated_normal", "mean": 0.5, "std": 0.2, "low": 0.9, "high": 0.4},
+    ("coefficients.b_x", {"dist": "truncated_normal", "mu": 0.5, "sigma": 0.2, "low": 0.9, "high": 0.4},
      "coefficients.b_x.low", "not below"),
     ("coefficients.b_x", {"dist": "triangular", "low": 0.2, "mode": 1.5, "high": 1.0}, "coefficients.b_x.mode",
      "outside"),
     ("deployment.mach", {"dist": "normal", "mean": 1.9, "std": 0.0}, "deployment.mach.std", "std must be > 0"),
-    ("deployment.mach", {"dist": "truncated_normal", "mean": 1.9, "std": -0.1, "low": 1.0},
-     "deployment.mach.std", "std must be > 0"),
+    ("deployment.mach", {"dist": "truncated_normal", "mu": 1.9, "sigma": -0.1, "low": 1.0},
+     "deployment.mach.sigma", "sigma must be > 0"),
+    ("deployment.mach", {"dist": "truncated_normal", "mean": 1.9, "std": 0.1, "low": 1.0},
+     "deployment.mach.mean", "written with mu and sigma"),
     ("coefficients.r0", 1.2, "coefficients.r0", "in (0, 1)"),
     ("coefficients.r0", 0.0, "coefficients.r0", "in (0, 1)"),
     ("coefficients.r0", {"dist": "uniform", "low": 0.1, "high": 1.2}, "coefficients.r0", "outside the valid range"),
@@ -161,7 +163,7 @@ def test_correlation_refusals(tmp_path, correlations, named, words):
 
 
 def test_truncated_and_positive_kinds_are_accepted(tmp_path):
-    data = _with("parachute.mass_kg", {"dist": "truncated_normal", "mean": 14.1, "std": 1.0, "low": 0.0,
+    data = _with("parachute.mass_kg", {"dist": "truncated_normal", "mu": 14.1, "sigma": 1.0, "low": 0.0,
                                           "high": 30.0})  # a mass needs both ends: pipeline/physics/limits.py
     data["deployment"]["density_factor"] = {"dist": "lognormal", "median": 1.0, "sigma_log": 0.05}
     data["coefficients"]["r0"] = {"dist": "uniform", "low": 0.0, "high": 0.5}  # touches the open bound 0
@@ -239,7 +241,7 @@ def test_calibration_file_disperses_the_lsq_value(tmp_path):
     assert isinstance(dist, Distribution)
     # A normal whose 95 % interval is the calibration's.
     std = (0.86 - 0.78) / (2 * stats.norm.ppf(0.975))
-    assert dist.params["mean"] == 0.82 and dist.params["std"] == pytest.approx(std)
+    assert dist.params["mu"] == 0.82 and dist.params["sigma"] == pytest.approx(std)
     assert dist.ppf([0.025])[0] == pytest.approx(0.78, abs=1e-9)
     assert exp.calibration["found"] is True and exp.calibration["value"] == 0.82
     assert exp.calibration["c_d_rule"] == "mach_table" and exp.calibration["key"] == "fits.mach_table.c_r_over_c_d"

@@ -138,8 +138,8 @@ def test_residual_factor_takes_the_files_factors_and_the_types_own_ratio():
     # C_R / C_D: the type's own fit, a normal whose 95 % interval is the file's
     ratio = experiment.inputs["coefficients.c_r_over_c_d"]
     lo, hi = block["c_r_over_c_d"]["ci95"]
-    assert ratio.kind == "truncated_normal" and ratio.params["mean"] == block["c_r_over_c_d"]["value"]
-    assert ratio.params["std"] * 2 * stats.norm.ppf(0.975) == pytest.approx(hi - lo, rel=1e-12)
+    assert ratio.kind == "truncated_normal" and ratio.params["mu"] == block["c_r_over_c_d"]["value"]
+    assert ratio.params["sigma"] * 2 * stats.norm.ppf(0.975) == pytest.approx(hi - lo, rel=1e-12)
     assert experiment.calibration["source"] == "model_form"
     # the coefficient dispersions stay the experiment's, and so does their correlation
     assert experiment.inputs["coefficients.b_x"].kind == "uniform" and len(experiment.correlations) == 1
@@ -171,7 +171,7 @@ def test_a_type_without_enough_evidence_gets_no_factor(tmp_path):
         assert record["applied"] is False and record["design_load_available"] is False
         assert record["design_load_reason"].startswith("insufficient test evidence for hemisflo")
         # the model alone, at the type's own C_R / C_D (pooled in the fixture) and the experiment's dispersions
-        assert experiment.inputs["coefficients.c_r_over_c_d"].params["mean"] == 0.80
+        assert experiment.inputs["coefficients.c_r_over_c_d"].params["mu"] == 0.80
         assert experiment.inputs["coefficients.b_x"].kind == "uniform"
 
 
