@@ -14,15 +14,15 @@ References
 .. [1] "A Simplified Dynamic Model of Parachute Inflation", Journal of Aircraft, 1974.
 """
 
+import importlib
 from typing import Any
 
 __version__ = "0.1.0"
 
 
-def __getattr__(name: str) -> Any:
-    """``opening_load``, imported on first use (PEP 562): ``import pipeline`` loads no numba."""
-    if name == "opening_load":
-        from pipeline.montecarlo.opening import opening_load
-
-        return opening_load
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+def opening_load(**arguments: Any) -> Any:
+    """One deterministic opening in engineering units: the keyword arguments and the
+    result (``OpeningLoad``) of :func:`pipeline.montecarlo.opening.opening_load`, imported
+    on first call, so that ``import pipeline`` loads no numba and no stage depends on it
+    through the package."""
+    return importlib.import_module("pipeline.montecarlo.opening").opening_load(**arguments)

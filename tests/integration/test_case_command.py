@@ -14,6 +14,7 @@ import pytest
 import pipeline
 from pipeline.cli import main
 from pipeline.errors import InputError
+from pipeline.montecarlo import opening
 
 ROOT = Path(__file__).resolve().parents[2]
 EVIDENCE = ROOT / "metrics" / "model_form.json"
@@ -110,7 +111,7 @@ def test_the_paper_mode_stops_at_full_inflation_with_the_same_opening():
     assert paper.inflation_time_s == pytest.approx(continued.inflation_time_s, rel=1e-12)
     assert paper.history["time_s"].max() == pytest.approx(paper.inflation_time_s, rel=1e-9)
     assert paper.peak_force_N <= continued.peak_force_N * (1 + 1e-12)
-    assert inspect.signature(pipeline.opening_load).parameters["mode"].default == "continued"
+    assert inspect.signature(opening.opening_load).parameters["mode"].default == "continued"
 
 
 def test_coefficients_from_the_evidence_are_the_types_central_reconstruction():
