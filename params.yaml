@@ -34,8 +34,11 @@ simulate:
   n_random: 40
   history_points: 201
 
-# Variance-based sensitivity (stage sobol): Saltelli base sample, N (d + 2) model runs.
+# Variance-based sensitivity (stage sobol): Saltelli base sample, N (d + 2) model runs
+# (15,360 for the default's 13 dispersed inputs at n_base 1024). enabled: false switches the
+# stage off: it writes {"enabled": false} and the report has no indices.
 sobol:
+  enabled: true
   n_base: 1024
 
 # Test-data sources (ingest's `source`: table1, or a file stem of data/raw/tests/): those

@@ -29,6 +29,7 @@ STAGES: list[tuple[str, str]] = [
     ("report", "pipeline.stages.report"),
     # commands outside dvc.yaml
     ("case", "pipeline.stages.case"),
+    ("quick", "pipeline.stages.quick"),
 ]
 
 

@@ -39,6 +39,7 @@ from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
 from pipeline import io
+from pipeline.errors import InputError
 from pipeline.experiments import Experiment, load_experiment
 from pipeline.experiments.sampling import cases_from_uniforms
 from pipeline.model.inputs import DEFAULT_POST_INFLATION, MONTE_CARLO_MODE
@@ -169,8 +170,20 @@ def sobol_from_params(experiment_path: str | os.PathLike, out_path: str | os.Pat
                       log: Callable[[str], None] = print) -> dict[str, Any]:
     """:func:`sobol_to_file` with the settings of params.yaml: ``sobol`` (``n_base``,
     optional ``seed``) and the Monte Carlo's ``simulate.mode`` and ``post_inflation``, so
-    that the indices describe the load the Monte Carlo computes."""
+    that the indices describe the load the Monte Carlo computes.
+
+    ``sobol.enabled: false`` switches the stage off: it runs no design and writes
+    ``{"enabled": false, "reason": ...}`` (the report then has no indices), so that a
+    ``dvc repro`` spends nothing on the N (d + 2) extra cases."""
     params = load_params(params_path, "sobol", required=("n_base",))
+    enabled = params.get("enabled", True)
+    if not isinstance(enabled, bool):
+        raise InputError(f"{params_path}: sobol.enabled: expected true or false, got {enabled!r}")
+    if not enabled:
+        reason = f"{params_path}: sobol.enabled is false: no Sobol' indices computed"
+        io.write_json(out_path, {"enabled": False, "reason": reason})
+        log(f"sobol: switched off ({reason})")
+        return {"enabled": False, "reason": reason}
     simulate = load_params(params_path, "simulate", missing_ok=True)
     return sobol_to_file(experiment_path, out_path, int(params["n_base"]), params.get("seed"),
                          calibration_path=calibration_path, model_form_path=model_form_path,

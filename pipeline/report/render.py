@@ -229,6 +229,8 @@ def write_report(
     folder = load_output_folder(d, optional=("cases.parquet",))
     sobol_file = Path(sobol_path) if sobol_path is not None else d.parent / "sobol" / f"{folder.name}.json"
     sobol = read_json_object(sobol_file) if sobol_file.is_file() else None
+    if sobol is not None and sobol.get("enabled") is False:  # the sobol stage switched off
+        sobol = None
     mdir = Path(metrics_dir) if metrics_dir is not None else None
     cdir = Path(compare_dir) if compare_dir is not None else d.parent / "compare"
     tmp = Path(tempfile.mkdtemp(prefix=".report.", suffix=".tmp", dir=d))

@@ -10,7 +10,8 @@ DESCRIPTION = HELP + """
 
 Reads --experiment, --model-form (as sample: the compare stage's per-type evidence, for
 an experiment with a model_form section) and the `sobol` section of --params (n_base: the
-Saltelli base sample, N (d + 2) model runs for d dispersed inputs), runs a separate design
+Saltelli base sample, N (d + 2) model runs for d dispersed inputs; enabled: false switches
+the stage off, writing {"enabled": false, "reason": ...} and no indices), runs a separate design
 through the model, and writes --out (JSON): per output (ln_peak_force_N,
 ln_inflation_time_s: the indices decompose the variance of ln(output), which exists where
 the load's log-Student-t model-form factor has none), S1, ST, their 95 % bootstrap
