@@ -321,6 +321,7 @@ def run_dask(tasks: list[ChunkTask], progress: Progress, scheduler: str | None =
                                processes=True, dashboard_address=":0")
         client = Client(cluster)
     summaries = {}
+    futures: dict = {}
     try:
         futures = {client.submit(run_chunk, *args, numba_threads=1, pure=False,
                                  key=f"chunk-{args[2]:05d}"): args for args in tasks}
@@ -330,6 +331,9 @@ def run_dask(tasks: list[ChunkTask], progress: Progress, scheduler: str | None =
             progress.cases(args[4] - args[3])
             progress.chunk(args[4] - args[3])
     finally:
+        # On Ctrl-C or an error, no queued chunk starts; running ones finish or, on a
+        # LocalCluster, end with its workers (their writes are atomic: nothing half-written)
+        client.cancel(list(futures))
         client.close()
         if cluster is not None:
             cluster.close()

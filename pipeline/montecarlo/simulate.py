@@ -164,9 +164,16 @@ def simulate(out_dir: str | os.PathLike, settings: SimulationSettings, engine: s
     try:
         return _run(out, n_cases, chunks, settings, engine, scheduler, log, verify)
     except KeyboardInterrupt:
-        kept = len(store.done_chunks(out) & {i for i, _, _ in chunks})
-        raise SimulationInterrupted(
-            f"interrupted: {kept} of {len(chunks)} chunks kept; rerun to resume") from None
+        raise SimulationInterrupted(interrupted_line(out, chunks)) from None
+
+
+def interrupted_line(out: Path, chunks: list[tuple[int, int, int]]) -> str:
+    """The one line of an interrupted run: the chunks a rerun will resume from, counted
+    by the rule the rerun applies (:func:`pipeline.montecarlo.store.done_chunks`: a record
+    whose parts agree with it; a part written without its record is computed again)."""
+    kept = len(store.done_chunks(out, chunks))
+    return (f"interrupted: {kept} of {len(chunks)} chunks finished; a rerun resumes from them "
+            f"and computes the other {len(chunks) - kept}")
 
 
 def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],

@@ -354,12 +354,16 @@ def test_interrupted_run_says_so_in_one_line_and_resumes(sampled, tmp_path):
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    kept = len(list((out / "results").glob("part-*.parquet")))
+    # the count is what the rerun resumes from: its "already done" line says the same
+    kept = len(list((out / "results").glob("_part-*.json")))
     assert 1 <= kept < 70, "the run must be interrupted part way"
-    assert lines[0] == f"interrupted: {kept} of 70 chunks kept; rerun to resume"
+    assert lines[0] == f"interrupted: {kept} of 70 chunks finished; a rerun resumes from them and computes the other {70 - kept}"
     assert not (out / "results" / "_manifest.json").exists()
 
-    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    logged = []
+    from pipeline.montecarlo.simulate import simulate, simulate_stage_settings
+    simulate(out, simulate_stage_settings(params, out), log=logged.append)
+    assert f"simulate: resuming: {kept} of 70 chunks already done" in logged
     assert _outputs(out) == _outputs(reference)
 
 
