@@ -13,7 +13,9 @@ Reads DIR/cases.parquet (stage sample) and the `simulate` section of --params (t
 model's mode: "continued", the canopy held at full inflation for post_inflation x t_i*
 more, so that each case's force runs through its peak; chunk size, band grids, kept
 histories), and writes:
-  DIR/results/part-NNNNN.parquet  one per chunk: case_id, status, continued_status,
+  DIR/results/part-NNNNN.parquet  one per chunk: case_id, status, status_reason (""
+                                  for an inflated case, else the input and the bound
+                                  behind its status), continued_status,
                                   t_inflation (t_i*), fx_max (f_x0, the peak up to full
                                   inflation), fx_peak and t_fx_peak (the whole history's),
                                   the state at inflation and at the end, the step counts,
