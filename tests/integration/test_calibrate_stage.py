@@ -83,7 +83,7 @@ def test_single_point_fit_matches_row_8(contract):
     # The paper fitted C_R / C_D to the low-altitude subsonic DGB point: Table 1 row 8,
     # k_p = 0.14, k_t = inf, t_i* = 10, with the subsonic C_D.
     ratio, c_d = contract["c_r_over_c_d"], contract["c_d_subsonic"]
-    result = inflate(math.inf, 0.14, c_d=c_d, c_r=ratio * c_d)
+    result = inflate(math.inf, 0.14, c_d=c_d, c_r=ratio * c_d, mode="paper")
     assert result.t_inflation == pytest.approx(10.0, rel=1e-6)
 
 

@@ -103,7 +103,7 @@ def test_a_case_at_row_2_is_the_compare_stages_prediction(root):
     # The same C_D (the table's at M 1.91 on the case's projected area) and the same C_R.
     assert case["c_d"].iloc[0] == pytest.approx(row["c_d_mach_c_d"], rel=1e-12)
     assert case["c_r"].iloc[0] == pytest.approx(row["c_r_over_c_d_mach_c_d"] * row["c_d_mach_c_d"], rel=1e-12)
-    result = inflate_batch(case[[*MODEL_INPUTS, "rtol", "atol", "t_max"]]).iloc[0]
+    result = inflate_batch(case[[*MODEL_INPUTS, "rtol", "atol", "t_max"]], mode="paper").iloc[0]
     assert result["status"] == "inflated"
     assert result["t_inflation"] == pytest.approx(row["t_inflation_mach_c_d"], rel=1e-6)
     assert result["fx_max"] == pytest.approx(row["fx_max_mach_c_d"], rel=1e-6)

@@ -142,7 +142,7 @@ def test_dimensional_results_follow_from_the_model_and_the_case(sampled, tmp_pat
         c = cases.iloc[i]
         inputs = dict(k_c=c.k_c, c_d=c.c_d, c_r=c.c_r, b_x=c.b_x, b_r=c.b_r, froude=c.froude,
                       x0=c.x0, r0=c.r0, gamma0=c.gamma0)
-        single = inflate(c.k_t, c.k_p, **inputs)  # the paper's mode: stops at r_c = 1
+        single = inflate(c.k_t, c.k_p, mode="paper", **inputs)  # stops at r_c = 1
         continued = inflate(c.k_t, c.k_p, mode="continued", post_inflation=1.0, **inputs)
         row = results.iloc[i]
         assert row.status == single.status == "inflated"
