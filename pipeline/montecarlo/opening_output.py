@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from pipeline import io
+from pipeline.model.inputs import MONTE_CARLO_MODE
 from pipeline.montecarlo.opening import COEFFICIENTS, OpeningLoad, opening_load
 
 __all__ = ["HISTORY_SHOWN", "case_command", "opening_text", "write_history_plot"]
@@ -30,7 +31,8 @@ def case_command(options: Mapping[str, Any]) -> str:
         velocity_m_s=options.get("velocity_m_s"), mach=options.get("mach"),
         trajectory_angle_deg=options.get("trajectory_angle_deg") or 0.0,
         density_factor=options.get("density_factor") or 1.0, line_length_m=options.get("line_length_m"),
-        coefficients=given or None, evidence=options.get("evidence"), mode=options.get("mode") or "continued")
+        coefficients=given or None, evidence=options.get("evidence"),
+        mode=options.get("mode") or MONTE_CARLO_MODE)
     lines = [opening_text(result, options)]
     if options.get("history_csv"):
         with io.atomic_path(options["history_csv"]) as tmp:
