@@ -71,10 +71,9 @@ from pipeline.contracts.calibration import (
     Interval,
     RuleFit,
 )
-from pipeline.errors import InputError
+from pipeline.errors import InputError, require_upstream
 from pipeline.analysis.inflation_time import InflationConditions, InflationTimeModel
-from pipeline.model import PAPER_B_R, PAPER_B_X, PAPER_C_R_OVER_C_D, PAPER_FROUDE, PAPER_R0, PAPER_X0
-from pipeline.model.inputs import PAPER_RP_OVER_D0
+from pipeline.model import PAPER_C_R_OVER_C_D
 from pipeline.params import load_params, settings_from_params
 from pipeline.stats.fitting import (
     LeastSquaresFit,
@@ -88,11 +87,6 @@ from pipeline.stats.fitting import (
     weighted_rss,
 )
 
-#: Search range of C_R / C_D [-]. The canopy can stay open only above
-#: C_R / C_D = 1 / (2 cos theta) at full inflation, 0.538 for x0 = 1.5 / 0.35 [1]
-#: (Eq. 9 at steady state); at 0.56 every Table 1 DGB point still opens within t* = 1e4,
-#: and 2.5 gives t_i* far below every measured time.
-DEFAULT_BOUNDS: tuple[float, float] = (0.56, 2.5)
 
 @dataclass(frozen=True)
 class CalibrationSettings:
@@ -117,27 +111,29 @@ class CalibrationSettings:
         its own rows (:func:`type_calibrations`); 3, so that the fit's own scatter has 2
         degrees of freedom (with 2 rows the F(1, 1) profile interval is useless, with 1
         there is no scatter at all).
+
+    No defaults: params.yaml is the one home of every value (a missing key is refused).
     """
 
-    parachute_type: str = "disk_gap_band"
-    anchor_source: str = "table1"
-    anchor_row: int = 8
-    c_d: float | None = None
-    subsonic_mach: float = 0.0
-    rp_over_d0: float = PAPER_RP_OVER_D0
-    k_c_over_k_p: float = 0.5
-    b_x: float = PAPER_B_X
-    b_r: float = PAPER_B_R
-    froude: float = PAPER_FROUDE
-    x0: float = PAPER_X0
-    r0: float = PAPER_R0
-    bounds: tuple[float, float] = DEFAULT_BOUNDS
-    level: float = 0.95
-    profile_method: str = "f"
-    n_bootstrap: int = 2000
-    seed: int = 19740601
-    b_r_trade: tuple[float, ...] = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
-    min_time_tests: int = 3
+    parachute_type: str
+    anchor_source: str
+    anchor_row: int
+    c_d: float | None
+    subsonic_mach: float
+    rp_over_d0: float
+    k_c_over_k_p: float
+    b_x: float
+    b_r: float
+    froude: float
+    x0: float
+    r0: float
+    bounds: tuple[float, float]
+    level: float
+    profile_method: str
+    n_bootstrap: int
+    seed: int
+    b_r_trade: tuple[float, ...]
+    min_time_tests: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> CalibrationSettings:
@@ -359,10 +355,6 @@ def calibrate(table: pd.DataFrame, settings: CalibrationSettings, origin: str = 
     calibration = Calibration(
         c_r_over_c_d=single,
         c_r_over_c_d_ci95=Interval(*single_ci),
-        c_r_over_c_d_lsq=record.c_r_over_c_d,
-        c_r_over_c_d_lsq_ci95=record.c_r_over_c_d_ci95,
-        c_r_over_c_d_lsq_bootstrap_ci95=record.c_r_over_c_d_bootstrap_ci95,
-        log_residual_std=fit.residual_std,
         n_points=int(fit.n),
         c_d_rule="subsonic",
         c_d_subsonic=float(c_d["subsonic"][0]),
@@ -372,9 +364,6 @@ def calibrate(table: pd.DataFrame, settings: CalibrationSettings, origin: str = 
         parachute_type=s.parachute_type,
         level=s.level,
         profile_method=s.profile_method,
-        c_r_over_c_d_lsq_lr_ci95=record.c_r_over_c_d_lr_ci95,
-        c_r_over_c_d_lsq_at_bound=record.at_bound,
-        bootstrap=record.bootstrap,
         anchor=AnchorPoint(s.anchor_source, s.anchor_row, float(k_t[k]), bool(np.isinf(k_t[k])), float(k_p[k]),
                            float(math.exp(y[k])), fit.residual_std, int(fit.n - 1)),
         paper_c_r_over_c_d=PAPER_C_R_OVER_C_D,
@@ -424,9 +413,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
     InputError
         The file is missing or not a Parquet file, or it lacks a column the analysis needs.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: test-data table not found (expected the Parquet file of the ingest stage)")
+    path = require_upstream(path, "ingest", "the test-data table")
     return io.read_parquet_columns(path, ("row", "source", "parachute_type", "mach", "k_t", "k_p",
                                           "t_inflation", "fx_max"))
 
@@ -470,12 +457,12 @@ def run_calibration(
     c.to_json(out_path)
     if figure is not None:
         figures.save_png(figure, figure_path)
-    lo, hi = c.c_r_over_c_d_lsq_ci95.lower, c.c_r_over_c_d_lsq_ci95.upper
-    mach = c.fits["mach_table"]
+    sub, mach = c.fits["subsonic"], c.fits["mach_table"]
+    lo, hi = sub.c_r_over_c_d_ci95.lower, sub.c_r_over_c_d_ci95.upper
     return (
         f"calibrate: C_R/C_D = {c.c_r_over_c_d:.4f} (row {settings.anchor_row}), "
-        f"least squares {c.c_r_over_c_d_lsq:.4f} [{lo:.4f}, {hi:.4f}] over "
-        f"{c.n_points} points, s = {c.log_residual_std:.4f} (subsonic C_D); "
+        f"least squares {sub.c_r_over_c_d:.4f} [{lo:.4f}, {hi:.4f}] over "
+        f"{c.n_points} points, s = {sub.log_residual_std:.4f} (subsonic C_D); "
         f"{mach.c_r_over_c_d:.4f} [{mach.c_r_over_c_d_ci95.lower:.4f}, {mach.c_r_over_c_d_ci95.upper:.4f}], "
         f"s = {mach.log_residual_std:.4f} (C_D(Mach)); by type: "
         + ", ".join(f"{k} {v.c_r_over_c_d:.4f} ({v.basis})" for k, v in c.by_type.items())

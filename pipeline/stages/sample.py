@@ -21,7 +21,8 @@ is refused. --calibration (the fit of the experiment's C_D rule) when the experi
 c_r_over_c_d: calibration and no model form gives it: a missing file is refused, naming
 the calibrate stage; `c_r_over_c_d: paper` takes the paper's 0.77 (fitted under the
 subsonic C_D) by name. --comparison (compare's metrics): the calibrating tests' input
-ranges, against which every case is flagged outside_data_range / outside_data_inputs.
+ranges, against which every case is flagged outside_data_range / outside_data_inputs (a
+missing file is refused, naming the compare stage).
 Validates the whole experiment first: a malformed one writes nothing and exits 2 (every
 missing required field named in one line). Any n >= 1 is sampled: an n below the cases
 the design load needs (its 99.865 %/90 % order-statistic limit: 1705) is a quick study,
@@ -70,12 +71,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # Imported here: the command line loads a stage's library only to run it.
-    from pipeline.experiments import DEFAULT_CALIBRATION_PATH, DEFAULT_COMPARISON_PATH, DEFAULT_MODEL_FORM_PATH
     from pipeline.experiments.sampling import run_sample
+    from pipeline.stages import CALIBRATION_METRICS, COMPARISON_METRICS, MODEL_FORM_METRICS
 
-    calibration = DEFAULT_CALIBRATION_PATH if args.calibration is None else args.calibration
-    comparison = DEFAULT_COMPARISON_PATH if args.comparison is None else args.comparison
-    model_form = DEFAULT_MODEL_FORM_PATH if args.model_form is None else args.model_form
+    calibration = CALIBRATION_METRICS if args.calibration is None else args.calibration
+    comparison = COMPARISON_METRICS if args.comparison is None else args.comparison
+    model_form = MODEL_FORM_METRICS if args.model_form is None else args.model_form
     print(run_sample(args.experiment, args.out, calibration, n=args.n, seed=args.seed,
                      comparison_path=comparison, model_form_path=model_form))
     return 0

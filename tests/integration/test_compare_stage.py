@@ -13,31 +13,12 @@ import pandas as pd
 import pytest
 
 from pipeline.cli import main
+from tests.fixtures_params import params_text
 from tests.figures import assert_drawn
 
 RAW = Path(__file__).resolve().parents[2] / "data" / "raw"
 
-PARAMS = """\
-calibration:
-  n_bootstrap: 200
-  b_r_trade: [1.0]
-compare:
-  missing_k_p: 0.09
-  missing_mach: 0.0
-  subsonic_mach: 0.0
-  k_sigma: 2.0
-  k_t_split: 10.0
-  basis_type: disk_gap_band
-  k_p_min: 0.05
-  k_p_max: 600.0
-  n_k_p: 81
-  k_t_min: 0.3
-  k_t_max: 2.0e+5
-  n_k_t: 81
-  fig6_machs: [0.0, 1.5, 2.0, 3.0]
-  fig6_type: disk_gap_band
-  fig6_k_p_over_k_t: null
-"""
+PARAMS = params_text(calibration={"n_bootstrap": 200, "b_r_trade": [1.0]}, compare={})
 
 FILES = (
     "predictions.parquet",
@@ -112,14 +93,14 @@ def test_metrics_structure(metrics, predictions):
             assert block["all"]["n"] == int(np.isfinite(predictions[f"log_ratio_{q}_{choice}"]).sum())
             assert set(block["disk_gap_band"]) == {"n", "mean_log_ratio", "std_log_ratio", "n_failures"}
     for key in ("t_inflation", "fx_max"):
-        assert math.isfinite(metrics["model_form_factor"][key]) and metrics["model_form_factor"][key] > 1
+        assert math.isfinite(metrics["symmetric_band_factor"][key]) and metrics["symmetric_band_factor"][key] > 1
 
 
-def test_model_form_factor_follows_its_definition(metrics, predictions):
+def test_symmetric_band_factor_follows_its_definition(metrics, predictions):
     dgb = predictions[predictions["parachute_type"] == "disk_gap_band"]
     r = dgb["log_ratio_t_inflation_subsonic_c_d"].dropna().to_numpy()
     expected = math.exp(abs(r.mean()) + 2.0 * r.std(ddof=1))
-    assert metrics["model_form_factor"]["t_inflation"] == pytest.approx(expected, rel=1e-12)
+    assert metrics["symmetric_band_factor"]["t_inflation"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_fig4_curve_is_close_to_the_dgb_points(run_dir, predictions, metrics):
@@ -199,10 +180,10 @@ def test_malformed_calibration_exits_2_and_writes_nothing(run_dir, tmp_path, cap
     assert "calibration.json" in capsys.readouterr().err
     assert not out.exists() and not metrics.exists()
     contract = json.loads((run_dir / "calibration.json").read_text())
-    del contract["c_r_over_c_d_lsq"]
+    del contract["fits"]["subsonic"]["c_r_over_c_d"]
     bad.write_text(json.dumps(contract))
     assert main(compare_args(run_dir, bad, out, metrics)) == 2
-    assert "c_r_over_c_d_lsq" in capsys.readouterr().err
+    assert "fits.subsonic.c_r_over_c_d" in capsys.readouterr().err
     assert not out.exists() and not metrics.exists()
 
 
