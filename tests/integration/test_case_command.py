@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
 import pipeline
 from pipeline.cli import main
@@ -54,12 +55,15 @@ def simulated(tmp_path_factory):
     experiment = tmp / "case_check.yaml"
     experiment.write_text(EXPERIMENT)
     params = tmp / "params.yaml"
-    params.write_text("simulate:\n  mode: continued\n  post_inflation: 1.0\n  band_points: 21\n"
-                      "  band_points_normalized: 11\n  band_bins: 50\n  n_highest: 1\n  n_random: 1\n"
-                      "  history_points: 11\n")
+    # the shipped simulate settings (the continued mode), with small bands and few histories
+    simulate = yaml.safe_load((ROOT / "params.yaml").read_text())["simulate"]
+    simulate.update(band_points=21, band_points_normalized=11, band_bins=50, n_highest=1, n_random=1,
+                    history_points=11)
+    params.write_text(yaml.safe_dump({"simulate": simulate}))
     out = tmp / "out"
     assert main(["sample", "--experiment", str(experiment), "--out", str(out),
-                 "--calibration", str(tmp / "none.json"), "--comparison", str(tmp / "none.json")]) == 0
+                 "--calibration", str(tmp / "none.json"),
+                 "--comparison", str(ROOT / "metrics" / "comparison.json")]) == 0
     assert main(["simulate", "--out", str(out), "--params", str(params)]) == 0
     cases = pd.read_parquet(out / "cases.parquet")
     results = pd.read_parquet(out / "results")
