@@ -143,7 +143,7 @@ def test_dimensional_results_follow_from_the_model_and_the_case(sampled, tmp_pat
         c = cases.iloc[i]
         inputs = dict(k_c=c.k_c, c_d=c.c_d, c_r=c.c_r, b_x=c.b_x, b_r=c.b_r, froude=c.froude,
                       x0=c.x0, r0=c.r0, gamma0=c.gamma0)
-        single = inflate(c.k_t, c.k_p, **inputs)  # the paper's mode: stops at r_c = 1
+        single = inflate(c.k_t, c.k_p, mode="paper", **inputs)  # stops at r_c = 1
         continued = inflate(c.k_t, c.k_p, mode="continued", post_inflation=1.0, **inputs)
         row = results.iloc[i]
         assert row.status == single.status == "inflated"
@@ -355,12 +355,16 @@ def test_interrupted_run_says_so_in_one_line_and_resumes(sampled, tmp_path):
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    kept = len(list((out / "results").glob("part-*.parquet")))
+    # the count is what the rerun resumes from: its "already done" line says the same
+    kept = len(list((out / "results").glob("_part-*.json")))
     assert 1 <= kept < 70, "the run must be interrupted part way"
-    assert lines[0] == f"interrupted: {kept} of 70 chunks kept; rerun to resume"
+    assert lines[0] == f"interrupted: {kept} of 70 chunks finished; a rerun resumes from them and computes the other {70 - kept}"
     assert not (out / "results" / "_manifest.json").exists()
 
-    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    logged = []
+    from pipeline.montecarlo.simulate import simulate, simulate_stage_settings
+    simulate(out, simulate_stage_settings(params, out), log=logged.append)
+    assert f"simulate: resuming: {kept} of 70 chunks already done" in logged
     assert _outputs(out) == _outputs(reference)
 
 
