@@ -117,14 +117,16 @@ def lane_nanoseconds(cases: pd.DataFrame, rtol: float, atol: float, repeat: int)
     for lane in range(kernel.LANES):
         p = params[lane]
         work = kernel.new_work()
-        run = np.zeros(kernel.N_RUN)
-        work[15, :kernel.N_STATE] = hist[lane, 0, 1:6]
+        runs = np.zeros(1, dtype=kernel.RUN_DTYPE)
+        run = runs[0]
+        work[kernel.W_Y, :kernel.N_STATE] = hist[lane, 0, 1:6]
         kt, fr = p[kernel.P_K_T], p[kernel.P_FROUDE]
-        run[kernel.RS_MU_T] = 0.0 if math.isinf(kt) else 1.0 / kt
-        run[kernel.RS_INV_FR2] = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
-        kernel.rhs(work[15], p, run[kernel.RS_MU_T], run[kernel.RS_INV_FR2], work[0])
-        run[kernel.RS_H] = 0.05
-        run[kernel.RS_T_STOP] = 1e9
+        run["mu_t"] = 0.0 if math.isinf(kt) else 1.0 / kt
+        run["inv_fr2"] = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
+        kernel.rhs(work[kernel.W_Y], p, run["mu_t"], run["inv_fr2"], work[kernel.W_K_FIRST])
+        run["h"] = 0.05
+        run["t_stop"] = 1e9
+        run["r_target"] = 1.0
         kernel.load_lane(lanes, lane, p, run, work, True)
     best_step = best_advance = math.inf
     calls = 20_000

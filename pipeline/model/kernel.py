@@ -1,9 +1,32 @@
 """Compiled kernel: Eqs. 7-10 of [1] and an adaptive Dormand-Prince 5(4) integrator.
 
 Everything numba compiles lives in this one module. numba's on-disk cache keys a
-function on its own source file only, so a jitted callee imported from another module
-could change without the caller being recompiled (a stale, silently wrong answer). Keeping
-the whole kernel here makes any edit invalidate the cache of every function that uses it.
+function on its own source file only (numba issue #1833), so a jitted callee imported
+from another module could change without the caller being recompiled (a stale, silently
+wrong answer). In one file, any edit invalidates the cache of every function that uses
+it (tests/unit/test_kernel_cache.py holds the module to that).
+
+Map of the module, in its order:
+
+- Layouts: a case's parameters (P_*), modes, the state (Y_*), results (O_*), history
+  columns (H_*), the scratch rows (W_*), the band layouts (G_*, CS_*, E_*, B_*), kept
+  steps (STEP_*, KS_*), statuses (ST_*).
+- Phases: the phase codes (PHASE_*), the run record of a case (RUN_DTYPE) and the named
+  tuples that group the jitted functions' arguments (Model, Coefficients, Dense, CaseIO,
+  CaseBands, Batch, BandCounts, LaneCases).
+- The Dormand-Prince tableau [2] (DP_A, DP_B, DP_E, DENSE_P [4] and their entries as
+  constants), the bands' quartic, the controller's constants, the polynomials of sin/cos.
+- Equations: opening_terms, rhs (the opening), rhs_held (the held canopy), model_rhs
+  (by phase), _validate.
+- The Dormand-Prince step and dense output: step-size factor, initial step, dense
+  output, a step's readiness and rejection.
+- Events and peak location: terminal events, slack lines, the peak search, histories.
+- Lanes: LANES cases stepped side by side (lane_step, lane_advance) and their hand-over
+  to and from the scalar side.
+- Bands: the force on the band grids from the kept steps, and the histograms.
+- Phase switches: _start_held_phase, _end_phase.
+- Drivers: _case_start, _step_finish, _case_end; integrate, integrate_on_grids (one
+  case); integrate_cases (a block, in lanes); integrate_batch* (parallel batches).
 
 State (dimensionless, t* = t V0 / R_p):  y = (x_f, dx_f/dt*, r_c, dr_c/dt*, gamma).
 x_c is not a state: Eq. 6 is a holonomic constraint, x_f - x_c = f2(r_c).
@@ -29,6 +52,7 @@ References
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
@@ -80,25 +104,26 @@ N_ROW = N_STATE + 1
 ) = range(18)
 N_OUT = 18
 
-# History columns: t*, x_f, dx_f/dt*, r_c, dr_c/dt*, gamma, f_x, phase.
-N_HIST = 8
-H_PHASE = 7
-# Phases of a history: the opening (Eqs. 7-10), and the canopy held at full inflation.
-PHASE_OPENING = 0.0
-PHASE_HELD = 1.0
-# Rows of the scratch array of integrate(): 7 stages, 2 x 4 dense-output rows, 6 states,
-# the band cursor; N_ROW columns.
-N_WORK = 22
-# Row of the scratch array with the force samples of the latest accepted step, for the
-# bands: f_x at theta = 0, 1/4, 1/2, 3/4, 1 of the step (NaN in the first: the step was
-# cut at an event or the lines went slack in it, and its band values are the model's on
-# the dense output point by point).
-W_FORCES = 17
+# History columns: t*, the state (N_STATE columns from H_STATE, in the order Y_*), f_x,
+# the phase.
+H_T, H_STATE, H_FX, H_PHASE = 0, 1, 1 + N_STATE, 2 + N_STATE
+N_HIST = 3 + N_STATE
+# Rows of a case's scratch array (float64[N_WORK, N_ROW], :func:`new_work`): the first
+# and last stages of the step (FSAL: the last becomes the next step's first), its dense
+# output (4 rows, :func:`_dense_eval`) and the previous step's (the peak search brackets
+# across two steps), the state at the start of the step, the fifth-order solution at its
+# end and the previous step's start, two rows of scratch for a state and its
+# derivatives, the force samples of the latest accepted step for the bands (f_x at
+# theta = 0, 1/4, 1/2, 3/4, 1 of the step; NaN in the first: the step was cut at an
+# event or the lines went slack in it, and its band values are the model's on the dense
+# output point by point), and the band cursor.
+(W_K_FIRST, W_K_LAST, W_Q, W_Q_PREV, W_Y, W_Y_NEW, W_Y_PREV, W_Y_TMP, W_D_TMP, W_FORCES,
+ BAND_CURSOR) = (0, 1, 2, 6, 10, 11, 12, 13, 14, 15, 16)
+N_WORK = 17
 N_FORCE_SAMPLES = 5
 # The band cursor (row BAND_CURSOR of the scratch array): the count of the case's steps
 # kept for its band values (in column C_KEPT), which are evaluated once the case has
 # ended and t_i* is known.
-BAND_CURSOR = 21
 C_KEPT = 0
 # The count of kept steps once the case has had more steps than their buffer holds.
 STEPS_OVERFLOW = -1.0
@@ -124,9 +149,12 @@ N_BANDS = 6
 STEPS_CAPACITY = 1024
 # Rows of a kept step (integrate_on_grids' buffer of the case's steps, N_STATE columns):
 # its starting state and its 4 dense-output rows (kept only for a step whose force
-# samples are not all finite), (t, h, t_end, phase), and its force samples (W_FORCES).
+# samples are not all finite), (t, h, t_end, phase) (columns KS_*), and its force samples
+# (W_FORCES).
 STEP_Y, STEP_Q, STEP_TIMES, STEP_FORCES = 0, 1, 5, 6
 STEP_ROWS = 7
+# Columns of row STEP_TIMES of a kept step.
+KS_T, KS_H, KS_T_END, KS_PHASE = range(4)
 
 # Status codes (names in pipeline.model.api.STATUS_NAMES).
 ST_INFLATED = 0
@@ -146,6 +174,72 @@ ST_HELD_PHASE_FAILED = 10
 # Ends only the continued phase: t* reached (1 + post_inflation) t_i*.
 ST_END_REACHED = 11
 ST_RUNNING = -1
+
+# ---------------------------------------------------------------------------------------
+# Phases
+# ---------------------------------------------------------------------------------------
+# A case runs through phases, each on its own equations and with its own end; a phase
+# switch restarts the integrator (new first stage, initial step and peak search), so
+# that no step, dense output or peak bracket spans it. The phase is carried in the run
+# record (field ``phase``), in column Y_PHASE of the scratch state rows (which
+# model_rhs() reads, so that it reaches every step helper without an argument), in lane
+# row LN_HELD and in the histories (H_PHASE) and kept steps. What decides a phase, and
+# what a new phase adds, is in one place each:
+#   equations        model_rhs (scalar), _lane_model (lanes), _band_forces (bands);
+#   its limits       the run record's r_target (the radius whose crossing ends an
+#                    opening phase) and t_stop / stop_status (the time that ends it);
+#   its events       _terminal_event (scalar), lane_advance (lanes, the same tests);
+#   what comes next  _end_phase (at an event) and _start_held_phase (a held phase).
+# The opening (Eqs. 7-10 of [1]), then, in the continued mode, the canopy held at full
+# inflation.
+PHASE_OPENING = 0
+PHASE_HELD = 1
+
+# A case's run between steps, one record per lane (integration loop's variables). The
+# status fields: ``status`` the current phase's (ST_RUNNING while it runs),
+# ``stop_status`` the one that reaching t_stop sets, ``last_failure`` the one a step
+# size underflow would report (the latest rejected step's cause), ``opening_status`` the
+# opening's once a later phase has started.
+RUN_DTYPE = np.dtype([
+    ("t", np.float64), ("h", np.float64),  # time and the next step size
+    # The peak search's samples of f_x, every half step: (t1, f1) the latest, (t0, f0) the
+    # one before; (best_t, best_f) the phase's highest.
+    ("t0", np.float64), ("f0", np.float64), ("t1", np.float64), ("f1", np.float64),
+    ("best_t", np.float64), ("best_f", np.float64),
+    ("t_prev", np.float64), ("h_prev", np.float64),  # the previous step
+    ("open_t", np.float64), ("open_f", np.float64),  # the opening's peak, once held
+    ("t_stop", np.float64), ("r_target", np.float64),  # the phase's limits
+    ("status", np.int64), ("stop_status", np.int64), ("last_failure", np.int64),
+    ("opening_status", np.int64),
+    ("n_steps", np.float64), ("n_rejected", np.float64), ("n_rhs", np.float64),  # counts
+    ("i_grid", np.int64),  # the next history grid point
+    ("phase", np.int64),  # PHASE_*
+    ("mu_t", np.float64), ("inv_fr2", np.float64),  # 1 / k_t and 1 / Fr^2 (0 for inf)
+])
+
+# Argument groups of the jitted functions (numba compiles these named tuples as structs:
+# no allocation, no reference count of their own).
+#: A case's model: its parameters (P_*) and the two constants derived from them.
+Model = namedtuple("Model", ("p", "mu_t", "inv_fr2"))
+#: The coefficients of the opening's equations (:func:`opening_terms`).
+Coefficients = namedtuple("Coefficients", ("kc", "cd", "cr", "bx", "br", "x0", "mu_t",
+                                           "inv_fr2"))
+#: A step [t, t + h] on its dense output: its starting state y and rows q (_dense_eval).
+Dense = namedtuple("Dense", ("t", "h", "y", "q"))
+#: One case's inputs and outputs: its parameters, history grid and rows, results.
+CaseIO = namedtuple("CaseIO", ("p", "grid", "hist", "out"))
+#: One case's bands (:func:`integrate_on_grids`): the band grids (G_*), the case's
+#: scales (CS_*), its values buffers (G_*) and the buffer of its kept steps.
+CaseBands = namedtuple("CaseBands", ("grids", "scales", "values", "steps"))
+#: A batch's cases (:func:`integrate_cases`): their parameters, history grids and rows
+#: (one row per case, or one with no points), results and statuses.
+Batch = namedtuple("Batch", ("params", "grids", "hists", "out", "status"))
+#: A batch's band counting: whether it counts (``on``), the band grids (G_*), the
+#: cases' scales (CS_*), the bin edges (E_*) and the histograms (B_*).
+BandCounts = namedtuple("BandCounts", ("on", "grids", "case_scales", "edges", "counts"))
+#: The per-lane memory of a batch: the case in each lane (-1: none), the lanes' scratch
+#: arrays, run records, kept-steps buffers and band values buffers (G_*).
+LaneCases = namedtuple("LaneCases", ("case_of", "works", "runs", "steps", "values"))
 
 # ---------------------------------------------------------------------------------------
 # Dormand-Prince 5(4) Butcher tableau [2]
@@ -269,7 +363,7 @@ C1, C2, C3, C4, C5, C6 = (
 
 
 # ---------------------------------------------------------------------------------------
-# The model
+# Equations: Eqs. 7-10 of [1] in the opening, the held canopy, the inputs' checks
 # ---------------------------------------------------------------------------------------
 @njit(inline="always", **JIT_OPTIONS)
 def _sin_cos(x):
@@ -297,16 +391,17 @@ def _sin_cos(x):
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def opening_terms(uf, r, w, gam, kc, cd, cr, bx, br, x0, mu_t, inv_fr2):
+def opening_terms(uf, r, w, gam, coefficients):
     """The 2x2 solve of :func:`rhs` at the state (dx_f/dt*, r_c, dr_c/dt*, gamma) of a
-    case with coefficients k_c, C_D, C_R, B_x, B_r, x0 (the P_* entries of its
-    parameters): ((3/8) f_x, d2r_c/dt*2, mu, sin(gamma)/Fr^2, cos(gamma), ok), ok False
+    case with ``coefficients`` (:class:`Coefficients`: k_c, C_D, C_R, B_x, B_r, x0 of its
+    parameters, 1 / k_t, 1 / Fr^2): ((3/8) f_x, d2r_c/dt*2, mu, sin(gamma)/Fr^2, cos(gamma), ok), ok False
     (and the numbers meaningless) where the cone-sphere does not exist.
 
     Inlined (inline="always") into :func:`rhs`, the lane stages and :func:`_band_forces`,
     which give the same bits; straight-line code (no early exit, no call) so that a loop
     over lanes or band grid points compiles to vector instructions.
     """
+    kc, cd, cr, bx, br, x0, mu_t, inv_fr2 = coefficients
     a = x0 - HALF_PI * r  # ray from the confluence point to the maximum diameter
     f2_sq = a * a - r * r
     ok = (r > 0.0) & (f2_sq > 0.0)
@@ -347,6 +442,13 @@ def opening_terms(uf, r, w, gam, kc, cd, cr, bx, br, x0, mu_t, inv_fr2):
 
 
 @njit(inline="always", **JIT_OPTIONS)
+def case_coefficients(p, mu_t, inv_fr2):
+    """The :class:`Coefficients` of a case's parameters ``p`` (P_*)."""
+    return Coefficients(p[P_K_C], p[P_C_D], p[P_C_R], p[P_B_X], p[P_B_R], p[P_X0], mu_t,
+                        inv_fr2)
+
+
+@njit(inline="always", **JIT_OPTIONS)
 def rhs(y, p, mu_t, inv_fr2, dydt):
     """Derivatives of the state and the dimensionless line force f_x.
 
@@ -360,8 +462,7 @@ def rhs(y, p, mu_t, inv_fr2, dydt):
     (a = x0 - pi r/2 <= r_c, or r_c <= 0).
     """
     force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(
-        y[Y_UF], y[Y_R], y[Y_W], y[Y_GAMMA], p[P_K_C], p[P_C_D], p[P_C_R], p[P_B_X], p[P_B_R],
-        p[P_X0], mu_t, inv_fr2)
+        y[Y_UF], y[Y_R], y[Y_W], y[Y_GAMMA], case_coefficients(p, mu_t, inv_fr2))
     if not ok:
         return np.nan, False
     uf = y[Y_UF]
@@ -448,55 +549,18 @@ def rhs_held(y, p, mu_t, inv_fr2, dydt):
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def model_rhs(y, p, mu_t, inv_fr2, dydt):
-    """:func:`rhs` during the opening, :func:`rhs_held` once the canopy is held: the phase
-    is y[Y_PHASE] of a scratch state row (a bare state of N_STATE values is the opening).
+def model_rhs(y, model, dydt):
+    """:func:`rhs` during the opening, :func:`rhs_held` once the canopy is held, for the
+    case's :class:`Model`: the phase is y[Y_PHASE] of a scratch state row (a bare state
+    of N_STATE values is the opening).
 
     Inlined by numba (inline="always") into the step helpers: compiled as a call of its
     own, it cost the paper mode 6-9 % of its run time (measured on 20,000 disk-gap-band
     cases, one thread), a phase argument threaded through the helpers as much.
     """
     if y.shape[0] > Y_PHASE and y[Y_PHASE] == PHASE_HELD:
-        return rhs_held(y, p, mu_t, inv_fr2, dydt)
-    return rhs(y, p, mu_t, inv_fr2, dydt)
-
-
-@njit(inline="always", **JIT_OPTIONS)
-def _scale_down(x, y, shift):
-    """(x / 2^shift, y 2^(-shift/5)) if x >= 2^shift, else (x, y); shift a constant."""
-    if x >= 2.0**shift:
-        return x * 2.0**-shift, y * 2.0 ** (-0.2 * shift)
-    return x, y
-
-
-@njit(inline="always", **JIT_OPTIONS)
-def _scale_up(x, y, shift):
-    """(x 2^shift, y 2^(shift/5)) if x 2^shift < 2, else (x, y); shift a constant."""
-    if x < 2.0 ** (1.0 - shift):
-        return x * 2.0**shift, y * 2.0 ** (0.2 * shift)
-    return x, y
-
-
-@njit(inline="always", **JIT_OPTIONS)
-def _step_factor(err):
-    """SAFETY err^(-1/5) to 1e-11 for 2^-18 <= err <= 2^11 (and that of the nearer bound
-    outside), without a call: the step-size factor of the controller [3] before its
-    clips. The binary exponent of err is taken off in steps of 8, 4, 2, 1 (above 1) and
-    16, 8, 4, 2, 1 (below), leaving x in [1, 2)."""
-    x = min(max(err, FACTOR_ERR_MIN), FACTOR_ERR_MAX)
-    x, y = _scale_down(x, SAFETY, 8.0)
-    x, y = _scale_down(x, y, 4.0)
-    x, y = _scale_down(x, y, 2.0)
-    x, y = _scale_down(x, y, 1.0)
-    x, y = _scale_up(x, y, 16.0)
-    x, y = _scale_up(x, y, 8.0)
-    x, y = _scale_up(x, y, 4.0)
-    x, y = _scale_up(x, y, 2.0)
-    x, y = _scale_up(x, y, 1.0)
-    s = 2.0 * x - 3.0
-    poly = FR0 + s * (FR1 + s * (FR2 + s * (FR3 + s * (FR4 + s * (FR5 + s * (FR6 + s * (
-        FR7 + s * (FR8 + s * (FR9 + s * (FR10 + s * (FR11 + s * FR12)))))))))))
-    return y * poly
+        return rhs_held(y, model.p, model.mu_t, model.inv_fr2, dydt)
+    return rhs(y, model.p, model.mu_t, model.inv_fr2, dydt)
 
 
 @njit(**JIT_OPTIONS)
@@ -542,6 +606,80 @@ def _validate(p):
     return ST_RUNNING
 
 
+# ---------------------------------------------------------------------------------------
+# The Dormand-Prince step [2] and its dense output [4]: step-size control, the initial step,
+# the dense output of a kept step (the stages themselves are computed in lanes, lane_step)
+# ---------------------------------------------------------------------------------------
+@njit(inline="always", **JIT_OPTIONS)
+def _scale_down(x, y, shift):
+    """(x / 2^shift, y 2^(-shift/5)) if x >= 2^shift, else (x, y); shift a constant."""
+    if x >= 2.0**shift:
+        return x * 2.0**-shift, y * 2.0 ** (-0.2 * shift)
+    return x, y
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _scale_up(x, y, shift):
+    """(x 2^shift, y 2^(shift/5)) if x 2^shift < 2, else (x, y); shift a constant."""
+    if x < 2.0 ** (1.0 - shift):
+        return x * 2.0**shift, y * 2.0 ** (0.2 * shift)
+    return x, y
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _step_factor(err):
+    """SAFETY err^(-1/5) to 1e-11 for 2^-18 <= err <= 2^11 (and that of the nearer bound
+    outside), without a call: the step-size factor of the controller [3] before its
+    clips. The binary exponent of err is taken off in steps of 8, 4, 2, 1 (above 1) and
+    16, 8, 4, 2, 1 (below), leaving x in [1, 2)."""
+    x = min(max(err, FACTOR_ERR_MIN), FACTOR_ERR_MAX)
+    x, y = _scale_down(x, SAFETY, 8.0)
+    x, y = _scale_down(x, y, 4.0)
+    x, y = _scale_down(x, y, 2.0)
+    x, y = _scale_down(x, y, 1.0)
+    x, y = _scale_up(x, y, 16.0)
+    x, y = _scale_up(x, y, 8.0)
+    x, y = _scale_up(x, y, 4.0)
+    x, y = _scale_up(x, y, 2.0)
+    x, y = _scale_up(x, y, 1.0)
+    s = 2.0 * x - 3.0
+    poly = FR0 + s * (FR1 + s * (FR2 + s * (FR3 + s * (FR4 + s * (FR5 + s * (FR6 + s * (
+        FR7 + s * (FR8 + s * (FR9 + s * (FR10 + s * (FR11 + s * FR12)))))))))))
+    return y * poly
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _initial_step(y, f0, model, work):
+    """Initial step size, Hairer et al. [3] Sec. II.4, at the state y with derivatives f0
+    (the case's tolerances; work's scratch rows)."""
+    rtol, atol = model.p[P_RTOL], model.p[P_ATOL]
+    y_tmp, f_tmp = work[W_Y_TMP], work[W_D_TMP]
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(N_STATE):
+        scale = atol + rtol * abs(y[i])
+        d0 += (y[i] / scale) ** 2
+        d1 += (f0[i] / scale) ** 2
+    d0 = math.sqrt(d0 / N_STATE)
+    d1 = math.sqrt(d1 / N_STATE)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    for i in range(N_STATE):
+        y_tmp[i] = y[i] + h0 * f0[i]
+    _, ok = model_rhs(y_tmp, model, f_tmp)
+    if not ok:
+        return h0
+    d2 = 0.0
+    for i in range(N_STATE):
+        scale = atol + rtol * abs(y[i])
+        d2 += ((f_tmp[i] - f0[i]) / scale) ** 2
+    d2 = math.sqrt(d2 / N_STATE) / h0
+    if max(d1, d2) <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.2
+    return min(100.0 * h0, h1)
+
+
 @njit(**STEP_JIT_OPTIONS)
 def _dense_eval(y_start, q, theta, out):
     for i in range(N_STATE):
@@ -550,50 +688,60 @@ def _dense_eval(y_start, q, theta, out):
         )
 
 
+@njit(inline="always", **JIT_OPTIONS)
+def _dense_component(y, q, i, theta):
+    """Component i of the dense output at theta (the arithmetic of :func:`_dense_eval`)."""
+    return y[i] + theta * (q[0, i] + theta * (q[1, i] + theta * (q[2, i] + theta * q[3, i])))
+
+
 @njit(**STEP_JIT_OPTIONS)
-def _fx_at(t, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp, d_tmp):
-    """f_x at time t on the dense output of step a [t_a, t_a + h_a] or step b after it."""
-    if t < t_b or h_b <= 0.0:
-        _dense_eval(y_a, q_a, (t - t_a) / h_a, y_tmp)
+def _step_ready(p, run):
+    """Whether the case takes another step (then its step size, cut at the end of the
+    phase, is in run.h); if not, run.status says why."""
+    if run.status != ST_RUNNING:
+        return False
+    if run.n_steps >= int(p[P_MAX_STEPS]):
+        run.status = ST_STEP_LIMIT
+        return False
+    t = run.t
+    t_stop = run.t_stop
+    if t_stop - t <= 1e-12 * t_stop:
+        run.status = run.stop_status
+        return False
+    h = min(run.h, t_stop - t)
+    if not (h > 1e-13 * max(1.0, abs(t))):  # also catches a NaN step size
+        run.status = run.last_failure
+        return False
+    run.h = h
+    return True
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _reject_step(run, lanes, l):
+    """A step of lane l that fails (a stage off the geometry, a non-finite or too large
+    error): a smaller step, and the failure that a step size underflow would report.
+    Returns False for an accepted step."""
+    err = lanes[LN_ERR * LANES + l]
+    if lanes[LN_OK * LANES + l] != 1.0:
+        # A stage left the cone-sphere geometry: a smaller step may stay inside it.
+        run.last_failure = ST_GEOMETRY_IMPOSSIBLE
+        run.h *= 0.25
+    elif not math.isfinite(err):
+        run.last_failure = ST_NON_FINITE
+        run.h *= 0.1
+    elif err > 1.0:
+        run.last_failure = ST_STEP_SIZE_UNDERFLOW
+        run.h *= max(FACTOR_MIN, _step_factor(err))
     else:
-        _dense_eval(y_b, q_b, (t - t_b) / h_b, y_tmp)
-    fx, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
-    if not ok:
-        return -np.inf
-    return fx
+        return False
+    run.n_rejected += 1.0
+    return True
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _refine_peak(lo, hi, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp,
-                 d_tmp):
-    """Golden-section search for the maximum of f_x on [lo, hi] (a bracket: an interior
-    sample is at least as large as both ends). Returns (t, f_x, evaluations)."""
-    x1 = hi - GOLDEN * (hi - lo)
-    x2 = lo + GOLDEN * (hi - lo)
-    f1 = _fx_at(x1, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp, d_tmp)
-    f2 = _fx_at(x2, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp, d_tmp)
-    n_eval = 2
-    for _ in range(PEAK_ITERATIONS):
-        if hi - lo <= 4e-16 * max(1.0, abs(hi)):
-            break
-        if f1 >= f2:
-            hi = x2
-            x2 = x1
-            f2 = f1
-            x1 = hi - GOLDEN * (hi - lo)
-            f1 = _fx_at(x1, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp, d_tmp)
-        else:
-            lo = x1
-            x1 = x2
-            f1 = f2
-            x2 = lo + GOLDEN * (hi - lo)
-            f2 = _fx_at(x2, t_a, h_a, y_a, q_a, t_b, h_b, y_b, q_b, p, mu_t, inv_fr2, y_tmp, d_tmp)
-        n_eval += 1
-    if f1 >= f2:
-        return x1, f1, n_eval
-    return x2, f2, n_eval
-
-
+# ---------------------------------------------------------------------------------------
+# Events and peak location on the dense output: terminal events, slack lines, the peak
+# search, the history rows
+# ---------------------------------------------------------------------------------------
 @njit(**JIT_OPTIONS)
 def _false_position(lo, hi, g_lo, g_hi):
     """The secant's zero between lo and hi, or the midpoint when it falls outside."""
@@ -639,47 +787,20 @@ def _locate_event(y_start, q, index, level, y_tmp):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _initial_step(y, f0, p, mu_t, inv_fr2, rtol, atol, y_tmp, f_tmp):
-    """Initial step size, Hairer et al. [3] Sec. II.4."""
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(N_STATE):
-        scale = atol + rtol * abs(y[i])
-        d0 += (y[i] / scale) ** 2
-        d1 += (f0[i] / scale) ** 2
-    d0 = math.sqrt(d0 / N_STATE)
-    d1 = math.sqrt(d1 / N_STATE)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    for i in range(N_STATE):
-        y_tmp[i] = y[i] + h0 * f0[i]
-    _, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, f_tmp)
-    if not ok:
-        return h0
-    d2 = 0.0
-    for i in range(N_STATE):
-        scale = atol + rtol * abs(y[i])
-        d2 += ((f_tmp[i] - f0[i]) / scale) ** 2
-    d2 = math.sqrt(d2 / N_STATE) / h0
-    if max(d1, d2) <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** 0.2
-    return min(100.0 * h0, h1)
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _terminal_event(y, y_new, q, r_collapse, u_stall, y_tmp):
-    """The earliest terminal event inside an accepted step from y to y_new: full
-    inflation (r_c = 1), collapse (r_c = r_collapse) or stall (dx_f/dt* = u_stall); only
-    the stall once the canopy is held (y[Y_PHASE]: r_c stays exactly 1).
+def _terminal_event(y, y_new, q, p, r_target, y_tmp):
+    """The earliest terminal event inside an accepted step from y to y_new (dense output
+    q): the opening reaching its target radius (r_c = r_target: full inflation),
+    collapse (r_c = p[P_R_COLLAPSE]) or stall (dx_f/dt* = p[P_U_STALL]); only the stall
+    once the canopy is held (r_c stays exactly at its target).
 
     Returns (theta, status): the fraction of the step at the event (1 without one) and
     the status it sets (ST_RUNNING without one).
     """
+    r_collapse, u_stall = p[P_R_COLLAPSE], p[P_U_STALL]
     theta_end = 1.0
     status = ST_RUNNING
-    if y_new[Y_R] >= 1.0 and y[Y_R] < 1.0:
-        theta_end = _locate_event(y, q, Y_R, 1.0, y_tmp)
+    if y_new[Y_R] >= r_target and y[Y_R] < r_target:
+        theta_end = _locate_event(y, q, Y_R, r_target, y_tmp)
         status = ST_INFLATED
     elif y_new[Y_R] <= r_collapse:
         theta_end = _locate_event(y, q, Y_R, r_collapse, y_tmp)
@@ -693,13 +814,15 @@ def _terminal_event(y, y_new, q, r_collapse, u_stall, y_tmp):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _locate_slack(y, q, theta_hi, f_lo, f_hi, p, mu_t, inv_fr2, y_tmp, d_tmp):
-    """Smallest theta in (0, theta_hi] with f_x = 0 on the dense output of a step whose
-    f_x is f_lo >= 0 at its start and f_hi < 0 at theta_hi (Illinois false position, as
-    :func:`_locate_event`; f_x is not a state, so each iterate evaluates the model).
+def _locate_slack(y, q, theta_hi, f_lo, f_hi, model, work):
+    """Smallest theta in (0, theta_hi] with f_x = 0 on the dense output (y, q) of a step
+    whose f_x is f_lo >= 0 at its start and f_hi < 0 at theta_hi (Illinois false
+    position, as :func:`_locate_event`; f_x is not a state, so each iterate evaluates
+    the model).
 
     Returns (theta, right-hand-side evaluations); f_x <= 0 there, to round-off.
     """
+    y_tmp, d_tmp = work[W_Y_TMP], work[W_D_TMP]
     lo, hi = 0.0, theta_hi
     g_lo, g_hi = f_lo, f_hi
     side = 0
@@ -709,7 +832,7 @@ def _locate_slack(y, q, theta_hi, f_lo, f_hi, p, mu_t, inv_fr2, y_tmp, d_tmp):
             break
         mid = _false_position(lo, hi, g_lo, g_hi)
         _dense_eval(y, q, mid, y_tmp)
-        g_mid, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
+        g_mid, ok = model_rhs(y_tmp, model, d_tmp)
         n_eval += 1
         if not ok:
             g_mid = -np.inf
@@ -720,53 +843,79 @@ def _locate_slack(y, q, theta_hi, f_lo, f_hi, p, mu_t, inv_fr2, y_tmp, d_tmp):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_history(grid, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, hist, y_tmp, d_tmp):
-    """History rows for the grid points from i_grid up to t_end, on the dense output of
-    the step [t, t + h], with the phase y[Y_PHASE].
-    Returns (next grid index, right-hand-side evaluations)."""
-    n_rhs = 0
-    while i_grid < grid.shape[0] and grid[i_grid] <= t_end:
-        _dense_eval(y, q, (grid[i_grid] - t) / h, y_tmp)
-        fx_grid, _ = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
-        n_rhs += 1
-        hist[i_grid, 0] = grid[i_grid]
-        for i in range(N_STATE):
-            hist[i_grid, i + 1] = y_tmp[i]
-        hist[i_grid, 6] = fx_grid
-        hist[i_grid, H_PHASE] = y[Y_PHASE]
-        i_grid += 1
-    return i_grid, n_rhs
+def _fx_at(t, step_a, step_b, model, work):
+    """f_x at time t on the dense output of step a (:class:`Dense`) or step b after it
+    (of no length: none)."""
+    y_tmp = work[W_Y_TMP]
+    if t < step_b.t or step_b.h <= 0.0:
+        _dense_eval(step_a.y, step_a.q, (t - step_a.t) / step_a.h, y_tmp)
+    else:
+        _dense_eval(step_b.y, step_b.q, (t - step_b.t) / step_b.h, y_tmp)
+    fx, ok = model_rhs(y_tmp, model, work[W_D_TMP])
+    if not ok:
+        return -np.inf
+    return fx
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _track_peak(t0, f0, t1, f1, best_t, best_f, theta_end, fx_end, fx_mid, t, h, y, q,
-                t_prev, h_prev, y_prev, q_prev, p, mu_t, inv_fr2, y_tmp, d_tmp):
-    """Peak search of f_x over one accepted step [t, t + theta_end h].
+def _refine_peak(lo, hi, step_a, step_b, model, work):
+    """Golden-section search for the maximum of f_x on [lo, hi] (a bracket: an interior
+    sample is at least as large as both ends) on the dense output of steps a and b
+    (:func:`_fx_at`). Returns (t, f_x, evaluations)."""
+    x1 = hi - GOLDEN * (hi - lo)
+    x2 = lo + GOLDEN * (hi - lo)
+    f1 = _fx_at(x1, step_a, step_b, model, work)
+    f2 = _fx_at(x2, step_a, step_b, model, work)
+    n_eval = 2
+    for _ in range(PEAK_ITERATIONS):
+        if hi - lo <= 4e-16 * max(1.0, abs(hi)):
+            break
+        if f1 >= f2:
+            hi = x2
+            x2 = x1
+            f2 = f1
+            x1 = hi - GOLDEN * (hi - lo)
+            f1 = _fx_at(x1, step_a, step_b, model, work)
+        else:
+            lo = x1
+            x1 = x2
+            f1 = f2
+            x2 = lo + GOLDEN * (hi - lo)
+            f2 = _fx_at(x2, step_a, step_b, model, work)
+        n_eval += 1
+    if f1 >= f2:
+        return x1, f1, n_eval
+    return x2, f2, n_eval
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _track_peak(run, theta_end, fx_end, fx_mid, step, prev, model, work):
+    """Peak search of f_x over one accepted step (:class:`Dense`) cut at theta_end, its
+    samples and the phase's highest in the run record (t0, f0, t1, f1, best_t, best_f).
 
     f_x is sampled at the middle of the (possibly truncated) step and at its end
     (``fx_end``); ``fx_mid`` is f_x at the middle when the step computed it (NaN: not,
     for a step cut at an event); (t1, f1) is the latest sample before them and (t0, f0)
-    the one before that. A sample larger than both neighbours brackets a peak, refined by golden section
-    on the dense output of this step and the previous one.
+    the one before that. A sample larger than both neighbours brackets a peak, refined by
+    golden section on the dense output of this step and the previous one (``prev``).
 
-    Returns (t0, f0, t1, f1, best_t, best_f, right-hand-side evaluations) updated.
+    Returns the right-hand-side evaluations.
     """
-    t_end = t + theta_end * h
-    t_mid = t + 0.5 * theta_end * h
+    t_end = step.t + theta_end * step.h
+    t_mid = step.t + 0.5 * theta_end * step.h
     n_rhs = 1
     if math.isnan(fx_mid):
-        _dense_eval(y, q, 0.5 * theta_end, y_tmp)
-        fx_mid, ok = model_rhs(y_tmp, p, mu_t, inv_fr2, d_tmp)
+        y_tmp = work[W_Y_TMP]
+        _dense_eval(step.y, step.q, 0.5 * theta_end, y_tmp)
+        fx_mid, ok = model_rhs(y_tmp, model, work[W_D_TMP])
         if not ok:
             fx_mid = -np.inf
+    t0, f0, t1, f1, best_t, best_f = run.t0, run.f0, run.t1, run.f1, run.best_t, run.best_f
     for sample in range(2):
         t2 = t_mid if sample == 0 else t_end
         f2 = fx_mid if sample == 0 else fx_end
         if f1 >= f0 and f1 > f2 and f1 > best_f - 1e-12 * abs(best_f) and t1 > 0.0:
-            tp, fp, n_eval = _refine_peak(
-                t0, t2, t_prev, h_prev, y_prev, q_prev, t, h, y, q, p, mu_t, inv_fr2,
-                y_tmp, d_tmp,
-            )
+            tp, fp, n_eval = _refine_peak(t0, t2, prev, step, model, work)
             n_rhs += n_eval
             if fp < f1:  # the sample itself is the best estimate
                 tp, fp = t1, f1
@@ -776,168 +925,29 @@ def _track_peak(t0, f0, t1, f1, best_t, best_f, theta_end, fx_end, fx_mid, t, h,
         t1, f1 = t2, f2
     if f1 > best_f:  # the end of the integration, or a rising sample
         best_t, best_f = t1, f1
-    return t0, f0, t1, f1, best_t, best_f, n_rhs
-
-
-@njit(inline="always", **JIT_OPTIONS)
-def _dense_component(y, q, i, theta):
-    """Component i of the dense output at theta (the arithmetic of :func:`_dense_eval`)."""
-    return y[i] + theta * (q[0, i] + theta * (q[1, i] + theta * (q[2, i] + theta * q[3, i])))
-
-
-@njit(inline="always", **STEP_JIT_OPTIONS)
-def _band_forces(axis, scale, lo, hi, t, h, y, q, p, mu_t, inv_fr2, held, values):
-    """values[j] = f_x at t* = axis[j] * scale on the dense output of the step [t, t + h]
-    for lo <= j < hi: the bits of :func:`model_rhs` at :func:`_dense_eval`'s state, in
-    loops without calls or branches, which compile to vector instructions."""
-    points = axis[lo:hi]
-    out = values[lo:hi]
-    if held:
-        _, inv_mass = held_constants(p[P_K_C], p[P_B_X], mu_t)
-        for j in range(points.shape[0]):
-            theta = (points[j] * scale - t) / h
-            force, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
-                                     _dense_component(y, q, Y_GAMMA, theta), p[P_C_D],
-                                     p[P_B_X], inv_mass, inv_fr2)
-            out[j] = force * (8.0 / 3.0)
-    else:
-        for j in range(points.shape[0]):
-            theta = (points[j] * scale - t) / h
-            force, _, _, _, _, ok = opening_terms(
-                _dense_component(y, q, Y_UF, theta), _dense_component(y, q, Y_R, theta),
-                _dense_component(y, q, Y_W, theta), _dense_component(y, q, Y_GAMMA, theta),
-                p[P_K_C], p[P_C_D], p[P_C_R], p[P_B_X], p[P_B_R], p[P_X0], mu_t, inv_fr2)
-            out[j] = force * (8.0 / 3.0) if ok else np.nan
-
-
-@njit(inline="always", **STEP_JIT_OPTIONS)
-def _record_force(axis, scale, i_grid, t, h, t_end, y, q, p, mu_t, inv_fr2, held, values):
-    """f_x at the band grid points axis[i] * scale (t*) from i_grid (no point below zero:
-    :func:`_first_point`) up to t_end, on the dense output of the step [t, t + h] (phase
-    ``held``), into values[i]. Returns the next grid index."""
-    n = axis.shape[0]
-    end = i_grid
-    while end < n and axis[end] * scale <= t_end:
-        end += 1
-    if end > i_grid:
-        _band_forces(axis, scale, i_grid, end, t, h, y, q, p, mu_t, inv_fr2, held, values)
-    return end
-
-
-@njit(inline="always", **STEP_JIT_OPTIONS)
-def _interpolate_forces(axis, scale, i_grid, t, h, t_end, f0, a1, a2, a3, a4, values):
-    """As :func:`_record_force`, from the quartic f0 + theta (a1 + theta (a2 + theta (a3 +
-    theta a4))) of the step's force samples (QUARTIC), from i_grid on (no point below
-    zero: :func:`_first_point`). The points are found first, then evaluated in a loop
-    without branches, which compiles to vector instructions."""
-    n = axis.shape[0]
-    end = i_grid
-    while end < n and axis[end] * scale <= t_end:
-        end += 1
-    inv_h = 1.0 / h
-    for i in range(i_grid, end):
-        theta = (axis[i] * scale - t) * inv_h
-        values[i] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
-    return end
-
-
-@njit(inline="always", **STEP_JIT_OPTIONS)
-def _first_point(axis, scale):
-    """The first band grid point at or after t* = 0 (axis[i] * scale), or past a
-    grid without one."""
-    i = 0
-    while i < axis.shape[0] and axis[i] * scale < 0.0:
-        i += 1
-    return i
-
-
-@njit(inline="always", **JIT_OPTIONS)
-def _samples_finite(forces):
-    """Whether a step's band values come from its force samples (all finite)."""
-    return (math.isfinite(forces[0]) and math.isfinite(forces[1]) and math.isfinite(forces[2])
-            and math.isfinite(forces[3]) and math.isfinite(forces[4]))
-
-
-@njit(inline="always", **STEP_JIT_OPTIONS)
-def _keep_step(cursor, steps, t, h, t_end, held, y, q, forces):
-    """Keep the accepted step [t, t + h] cut at t_end (phase ``held``) as the next row of
-    ``steps`` for the case's band values: its times and force samples, and its starting
-    state and dense output where the samples are not all finite. A full buffer sets the
-    cursor's count to STEPS_OVERFLOW (the caller integrates again with more room)."""
-    n = int(cursor[C_KEPT])
-    if n < 0:
-        return
-    if n == steps.shape[0]:
-        cursor[C_KEPT] = STEPS_OVERFLOW
-        return
-    kept = steps[n]
-    kept[STEP_TIMES, 0] = t
-    kept[STEP_TIMES, 1] = h
-    kept[STEP_TIMES, 2] = t_end
-    kept[STEP_TIMES, 3] = PHASE_HELD if held else PHASE_OPENING
-    for i in range(N_FORCE_SAMPLES):
-        kept[STEP_FORCES, i] = forces[i]
-    if not _samples_finite(forces):
-        for i in range(N_STATE):
-            kept[STEP_Y, i] = y[i]
-            for j in range(4):
-                kept[STEP_Q + j, i] = q[j, i]
-    cursor[C_KEPT] = n + 1
+    run.t0, run.f0, run.t1, run.f1, run.best_t, run.best_f = t0, f0, t1, f1, best_t, best_f
+    return n_rhs
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _replay_bands(steps, n_kept, p, mu_t, inv_fr2, t_inflation, band_grids, scales, values):
-    """The band values of an ended case from its kept steps, in one walk over them, into
-    values[G_*] (one buffer per grid of ``band_grids``): on t*, on the time grid times
-    scales[CS_TIME_TO_T_STAR] and times scales[CS_TIME_TO_T_STAR_FACTORED], and (for a
-    case that inflated) on t / t_i*. A step's values come from the quartic through its
-    force samples (its coefficients computed once for every grid), or from the model on
-    its dense output point by point where the samples are not all finite."""
-    grid_t_star, grid_time = band_grids[G_T_STAR], band_grids[G_TIME]
-    grid_factored, grid_t_normalized = band_grids[G_TIME_FACTORED], band_grids[G_T_NORMALIZED]
-    to_t_star, to_t_star_factored = scales[CS_TIME_TO_T_STAR], scales[CS_TIME_TO_T_STAR_FACTORED]
-    normalized = math.isfinite(t_inflation)
-    i_star = _first_point(grid_t_star, 1.0)
-    i_time = _first_point(grid_time, to_t_star)
-    i_factored = _first_point(grid_factored, to_t_star_factored)
-    i_norm = _first_point(grid_t_normalized, t_inflation)
-    for s in range(n_kept):
-        kept = steps[s]
-        t, h, t_end = kept[STEP_TIMES, 0], kept[STEP_TIMES, 1], kept[STEP_TIMES, 2]
-        forces = kept[STEP_FORCES]
-        if _samples_finite(forces):
-            f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
-            a1 = Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4
-            a2 = Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4
-            a3 = Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4
-            a4 = Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4
-            i_star = _interpolate_forces(grid_t_star, 1.0, i_star, t, h, t_end, f0, a1, a2, a3,
-                                         a4, values[G_T_STAR])
-            i_time = _interpolate_forces(grid_time, to_t_star, i_time, t, h, t_end, f0, a1, a2,
-                                         a3, a4, values[G_TIME])
-            i_factored = _interpolate_forces(grid_factored, to_t_star_factored, i_factored, t, h,
-                                             t_end, f0, a1, a2, a3, a4, values[G_TIME_FACTORED])
-            if normalized:
-                i_norm = _interpolate_forces(grid_t_normalized, t_inflation, i_norm, t, h, t_end,
-                                             f0, a1, a2, a3, a4, values[G_T_NORMALIZED])
-        else:
-            held = kept[STEP_TIMES, 3] == PHASE_HELD
-            y = kept[STEP_Y]
-            q = kept[STEP_Q:STEP_Q + 4]
-            i_star = _record_force(grid_t_star, 1.0, i_star, t, h, t_end, y, q, p, mu_t,
-                                   inv_fr2, held, values[G_T_STAR])
-            i_time = _record_force(grid_time, to_t_star, i_time, t, h, t_end, y, q, p, mu_t,
-                                   inv_fr2, held, values[G_TIME])
-            i_factored = _record_force(grid_factored, to_t_star_factored, i_factored, t, h,
-                                       t_end, y, q, p, mu_t, inv_fr2, held,
-                                       values[G_TIME_FACTORED])
-            if normalized:
-                i_norm = _record_force(grid_t_normalized, t_inflation, i_norm, t, h, t_end, y, q,
-                                       p, mu_t, inv_fr2, held, values[G_T_NORMALIZED])
-        if (i_star == grid_t_star.shape[0] and i_time == grid_time.shape[0]
-                and i_factored == grid_factored.shape[0]
-                and (i_norm == grid_t_normalized.shape[0] or not normalized)):
-            break
+def _record_history(grid, i_grid, step, t_end, model, hist, work):
+    """History rows for the grid points from i_grid up to t_end, on the dense output of
+    the step (:class:`Dense`), with the phase step.y[Y_PHASE].
+    Returns (next grid index, right-hand-side evaluations)."""
+    y_tmp, d_tmp = work[W_Y_TMP], work[W_D_TMP]
+    n_rhs = 0
+    while i_grid < grid.shape[0] and grid[i_grid] <= t_end:
+        _dense_eval(step.y, step.q, (grid[i_grid] - step.t) / step.h, y_tmp)
+        fx_grid, _ = model_rhs(y_tmp, model, d_tmp)
+        n_rhs += 1
+        row = hist[i_grid]
+        row[H_T] = grid[i_grid]
+        for i in range(N_STATE):
+            row[H_STATE + i] = y_tmp[i]
+        row[H_FX] = fx_grid
+        row[H_PHASE] = step.y[Y_PHASE]
+        i_grid += 1
+    return i_grid, n_rhs
 
 
 # ---------------------------------------------------------------------------------------
@@ -951,16 +961,6 @@ def _replay_bands(steps, n_kept, p, mu_t, inv_fr2, t_inflation, band_grids, scal
 # per case (acceptance, events, the peak search, histories, bands, the phase switch)
 # runs lane by lane in scalar code. A lane's arithmetic never reads another lane's, so a
 # case gives the same bits in any lane, beside any other cases, for any thread count.
-# A case's run between steps (the integration loop's variables), one row per lane:
-# float64[N_RUN]; counts and codes are stored as floats (exact below 2^53).
-(
-    RS_T, RS_H, RS_T0, RS_F0, RS_T1, RS_F1, RS_BEST_T, RS_BEST_F, RS_T_PREV, RS_H_PREV,
-    RS_OPEN_T, RS_OPEN_F, RS_T_STOP, RS_STOP_STATUS, RS_STATUS, RS_LAST_FAILURE,
-    RS_OPENING_STATUS, RS_N_STEPS, RS_N_REJECTED, RS_N_RHS, RS_I_GRID, RS_HELD, RS_MU_T,
-    RS_INV_FR2,
-) = range(24)
-N_RUN = 24
-
 LANES = 8
 LN_Y = 0                       # the state at the start of the step (N_STATE rows)
 LN_K = LN_Y + N_STATE          # stage s, component i: row LN_K + N_STATE s + i
@@ -975,19 +975,20 @@ LN_FX_MID = LN_H + 5           # f_x at the middle of the step (-inf off the geo
 # The case's coefficients, copied in with its state.
 LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_MU_T, LN_INV_FR2, LN_RTOL, LN_ATOL = range(
     LN_H + 6, LN_H + 16)
-# The case's run between steps (the RS_* entries that an ordinary step changes) and its
+# The case's run between steps (the run record's fields that an ordinary step changes) and its
 # limits, for lane_advance; LN_FAST 1.0 where lane_advance may take the case's ordinary
 # steps (in a batch; a case integrated on its own takes every step on the scalar side,
 # which gives the same bits). LN_FX_START, LN_FX_Q1, LN_FX_Q3: f_x at theta = 0, 1/4 and
 # 3/4 of the step, with LN_FX_MID and LN_FX_NEW the force samples of a case recording
-# bands (lane_quarter_forces). LN_HELD_MU, LN_HELD_INV_MASS: held_constants.
+# bands (lane_quarter_forces). LN_HELD_MU, LN_HELD_INV_MASS: held_constants. LN_R_TARGET:
+# the phase's target radius (run record r_target).
 (
     LN_T, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T, LN_BEST_F,
     LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE, LN_T_STOP, LN_MAX_STEPS,
     LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION, LN_FX_START, LN_FX_Q1, LN_FX_Q3,
-    LN_HELD_MU, LN_HELD_INV_MASS,
-) = range(LN_H + 16, LN_H + 40)
-LN_Y_PREV = LN_H + 40          # the previous step's start and dense output (the peak
+    LN_HELD_MU, LN_HELD_INV_MASS, LN_R_TARGET,
+) = range(LN_H + 16, LN_H + 41)
+LN_Y_PREV = LN_H + 41          # the previous step's start and dense output (the peak
 LN_Q_PREV = LN_Y_PREV + N_STATE  # search brackets across two steps)
 N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
 # What a lane needs of the scalar side after lane_advance (row LN_ATTENTION): nothing
@@ -998,21 +999,12 @@ N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
 ATTEND_NONE, ATTEND_FINISH, ATTEND_END = 0.0, 1.0, 2.0
 # Row LN_OK of a lane whose step lane_advance took (an ordinary step).
 LANE_ORDINARY = 2.0
-# The RS_* entries mirrored in lanes, and their rows.
-LANE_RUN_ENTRIES = (RS_T, RS_H, RS_T_PREV, RS_H_PREV, RS_T0, RS_F0, RS_T1, RS_F1, RS_BEST_T,
-                    RS_BEST_F, RS_N_STEPS, RS_N_REJECTED, RS_N_RHS, RS_LAST_FAILURE)
-LANE_RUN_ROWS = (LN_T, LN_H, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T,
-                 LN_BEST_F, LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE)
-N_LANE_RUN = len(LANE_RUN_ENTRIES)
-LANE_RUN_ENTRY = np.array(LANE_RUN_ENTRIES, dtype=np.int64)
-LANE_RUN_ROW = np.array(LANE_RUN_ROWS, dtype=np.int64)
 # The case's parameters (P_*) copied into lanes, and their rows.
 LANE_PARAM_SLOT = np.array([P_K_C, P_C_D, P_C_R, P_B_X, P_B_R, P_X0, P_RTOL, P_ATOL,
                             P_R_COLLAPSE, P_U_STALL], dtype=np.int64)
 LANE_PARAM_ROW = np.array([LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_RTOL, LN_ATOL,
                            LN_R_COLLAPSE, LN_U_STALL], dtype=np.int64)
 N_LANE_PARAMS = LANE_PARAM_SLOT.shape[0]
-
 
 
 @njit(inline="always", **JIT_OPTIONS)
@@ -1052,8 +1044,9 @@ def _lane_model(lanes, l, uf, r, w, gam):
     mu_t = lanes[LN_MU_T * LANES + l]
     inv_fr2 = lanes[LN_INV_FR2 * LANES + l]
     force, radial_acc, mu, g_along, cos_gam, ok = opening_terms(
-        uf, r, w, gam, kc, cd, lanes[LN_CR * LANES + l], bx, lanes[LN_BR * LANES + l],
-        lanes[LN_X0 * LANES + l], mu_t, inv_fr2)
+        uf, r, w, gam, Coefficients(kc, cd, lanes[LN_CR * LANES + l], bx,
+                                    lanes[LN_BR * LANES + l], lanes[LN_X0 * LANES + l], mu_t,
+                                    inv_fr2))
     held_force, _, _ = held_terms(uf, gam, cd, bx, lanes[LN_HELD_INV_MASS * LANES + l],
                                   inv_fr2)
     held = lanes[LN_HELD * LANES + l] == 1.0
@@ -1213,24 +1206,62 @@ def load_lane(lanes, l, p, run, work, fast):
     """Lane l takes the case's state, first stage, previous step, run, coefficients and
     limits; ``fast``: whether lane_advance may take its ordinary steps."""
     for i in range(N_STATE):
-        lanes[(LN_Y + i) * LANES + l] = work[15, i]
-        lanes[(LN_K + i) * LANES + l] = work[0, i]
-        lanes[(LN_Y_PREV + i) * LANES + l] = work[20, i]
+        lanes[(LN_Y + i) * LANES + l] = work[W_Y, i]
+        lanes[(LN_K + i) * LANES + l] = work[W_K_FIRST, i]
+        lanes[(LN_Y_PREV + i) * LANES + l] = work[W_Y_PREV, i]
         for j in range(4):
-            lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l] = work[11 + j, i]
-    for e in range(N_LANE_RUN):
-        lanes[LANE_RUN_ROW[e] * LANES + l] = run[LANE_RUN_ENTRY[e]]
+            lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l] = work[W_Q_PREV + j, i]
+    _run_to_lane(run, lanes, l)
     for e in range(N_LANE_PARAMS):
         lanes[LANE_PARAM_ROW[e] * LANES + l] = p[LANE_PARAM_SLOT[e]]
-    lanes[LN_HELD * LANES + l] = run[RS_HELD]
-    lanes[LN_MU_T * LANES + l] = run[RS_MU_T]
-    lanes[LN_INV_FR2 * LANES + l] = run[RS_INV_FR2]
-    lanes[LN_T_STOP * LANES + l] = run[RS_T_STOP]
+    lanes[LN_HELD * LANES + l] = 1.0 if run.phase == PHASE_HELD else 0.0
+    lanes[LN_MU_T * LANES + l] = run.mu_t
+    lanes[LN_INV_FR2 * LANES + l] = run.inv_fr2
+    lanes[LN_T_STOP * LANES + l] = run.t_stop
+    lanes[LN_R_TARGET * LANES + l] = run.r_target
     lanes[LN_MAX_STEPS * LANES + l] = float(int(p[P_MAX_STEPS]))
     lanes[LN_FAST * LANES + l] = 1.0 if fast else 0.0
     lanes[LN_HELD_MU * LANES + l], lanes[LN_HELD_INV_MASS * LANES + l] = held_constants(
-        p[P_K_C], p[P_B_X], run[RS_MU_T])
+        p[P_K_C], p[P_B_X], run.mu_t)
     lanes[LN_ATTENTION * LANES + l] = ATTEND_NONE
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _run_to_lane(run, lanes, l):
+    """The run record's fields that an ordinary step changes into lane l's rows."""
+    lanes[LN_T * LANES + l] = run.t
+    lanes[LN_H * LANES + l] = run.h
+    lanes[LN_T_PREV * LANES + l] = run.t_prev
+    lanes[LN_H_PREV * LANES + l] = run.h_prev
+    lanes[LN_T0 * LANES + l] = run.t0
+    lanes[LN_F0 * LANES + l] = run.f0
+    lanes[LN_T1 * LANES + l] = run.t1
+    lanes[LN_F1 * LANES + l] = run.f1
+    lanes[LN_BEST_T * LANES + l] = run.best_t
+    lanes[LN_BEST_F * LANES + l] = run.best_f
+    lanes[LN_N_STEPS * LANES + l] = run.n_steps
+    lanes[LN_N_REJECTED * LANES + l] = run.n_rejected
+    lanes[LN_N_RHS * LANES + l] = run.n_rhs
+    lanes[LN_LAST_FAILURE * LANES + l] = float(run.last_failure)
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _lane_to_record(lanes, l, run):
+    """:func:`_run_to_lane` back: lane l's rows into the run record."""
+    run.t = lanes[LN_T * LANES + l]
+    run.h = lanes[LN_H * LANES + l]
+    run.t_prev = lanes[LN_T_PREV * LANES + l]
+    run.h_prev = lanes[LN_H_PREV * LANES + l]
+    run.t0 = lanes[LN_T0 * LANES + l]
+    run.f0 = lanes[LN_F0 * LANES + l]
+    run.t1 = lanes[LN_T1 * LANES + l]
+    run.f1 = lanes[LN_F1 * LANES + l]
+    run.best_t = lanes[LN_BEST_T * LANES + l]
+    run.best_f = lanes[LN_BEST_F * LANES + l]
+    run.n_steps = lanes[LN_N_STEPS * LANES + l]
+    run.n_rejected = lanes[LN_N_REJECTED * LANES + l]
+    run.n_rhs = lanes[LN_N_RHS * LANES + l]
+    run.last_failure = int(lanes[LN_LAST_FAILURE * LANES + l])
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1238,13 +1269,12 @@ def _lane_to_run(lanes, l, run, work):
     """The case's state, first stage, previous step and run back from lane l (after
     lane_advance has taken steps of its own)."""
     for i in range(N_STATE):
-        work[15, i] = lanes[(LN_Y + i) * LANES + l]
-        work[0, i] = lanes[(LN_K + i) * LANES + l]
-        work[20, i] = lanes[(LN_Y_PREV + i) * LANES + l]
+        work[W_Y, i] = lanes[(LN_Y + i) * LANES + l]
+        work[W_K_FIRST, i] = lanes[(LN_K + i) * LANES + l]
+        work[W_Y_PREV, i] = lanes[(LN_Y_PREV + i) * LANES + l]
         for j in range(4):
-            work[11 + j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
-    for e in range(N_LANE_RUN):
-        run[LANE_RUN_ENTRY[e]] = lanes[LANE_RUN_ROW[e] * LANES + l]
+            work[W_Q_PREV + j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
+    _lane_to_record(lanes, l, run)
 
 
 @njit(inline="always", **JIT_OPTIONS)
@@ -1297,7 +1327,8 @@ def lane_advance(lanes):
         r_new = lanes[(LN_Y_NEW + Y_R) * LANES + l]
         fx_new = lanes[LN_FX_NEW * LANES + l]
         fx_mid = lanes[LN_FX_MID * LANES + l]
-        event = (((r_new >= 1.0) & (lanes[(LN_Y + Y_R) * LANES + l] < 1.0))
+        r_target = lanes[LN_R_TARGET * LANES + l]
+        event = (((r_new >= r_target) & (lanes[(LN_Y + Y_R) * LANES + l] < r_target))
                  | (r_new <= lanes[LN_R_COLLAPSE * LANES + l])
                  | (lanes[(LN_Y_NEW + Y_UF) * LANES + l] <= lanes[LN_U_STALL * LANES + l]))
         slack = (fx_new < 0.0) & math.isfinite(fx_new)
@@ -1354,38 +1385,38 @@ def lane_advance(lanes):
 @njit(**STEP_JIT_OPTIONS)
 def _unload_lane(lanes, l, work):
     """The accepted step of lane l into the case's scratch rows: the fifth-order solution
-    (work[16]), the dense output (work[7:11]) and the last stage (work[6], FSAL)."""
+    (W_Y_NEW), the dense output (W_Q) and the last stage (W_K_LAST, FSAL)."""
     for i in range(N_STATE):
-        work[16, i] = lanes[(LN_Y_NEW + i) * LANES + l]
-        work[6, i] = lanes[(LN_K + 6 * N_STATE + i) * LANES + l]
+        work[W_Y_NEW, i] = lanes[(LN_Y_NEW + i) * LANES + l]
+        work[W_K_LAST, i] = lanes[(LN_K + 6 * N_STATE + i) * LANES + l]
         for j in range(4):
-            work[7 + j, i] = lanes[(LN_Q + N_STATE * j + i) * LANES + l]
+            work[W_Q + j, i] = lanes[(LN_Q + N_STATE * j + i) * LANES + l]
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists):
-    """The history inside the ordinary step that lane_advance just took in lane l (case
-    c, history row g), from the lane's previous-step rows (the scratch rows of the
-    previous step, work[20] and work[11:15], serve as their copy until the lane hands
-    its run back).
+def _record_lane_step(lanes, l, c, batch, cases):
+    """The history inside the ordinary step that lane l just took (case c of the
+    :class:`Batch`, with the lane's run and scratch in :class:`LaneCases`), from the
+    lane's previous-step rows (the scratch rows of the previous step, W_Y_PREV and
+    W_Q_PREV, serve as their copy until the lane hands its run back).
 
     Takes the batch's arrays whole and slices them here, without reference counting:
     views made at every step in the caller, which counts references, cost as much as
     the step itself."""
-    p = params[c]
-    run = runs[l]
-    work = works[l]
-    y = work[20]
-    q = work[11:15]
+    g = c if batch.grids.shape[0] > 1 else 0
+    run = cases.runs[l]
+    work = cases.works[l]
+    y = work[W_Y_PREV]
+    q = work[W_Q_PREV:W_Q_PREV + 4]
     for i in range(N_STATE):
         y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
         for j in range(4):
             q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
-    i_grid, n_eval = _record_history(grids[g], int(run[RS_I_GRID]), lanes[LN_T_PREV * LANES + l],
-                                     lanes[LN_H_PREV * LANES + l], lanes[LN_T * LANES + l], y, q,
-                                     p, run[RS_MU_T], run[RS_INV_FR2], hists[g], work[18],
-                                     work[19])
-    run[RS_I_GRID] = i_grid
+    step = Dense(lanes[LN_T_PREV * LANES + l], lanes[LN_H_PREV * LANES + l], y, q)
+    i_grid, n_eval = _record_history(batch.grids[g], run.i_grid, step, lanes[LN_T * LANES + l],
+                                     Model(batch.params[c], run.mu_t, run.inv_fr2),
+                                     batch.hists[g], work)
+    run.i_grid = i_grid
     lanes[LN_N_RHS * LANES + l] += n_eval
 
 
@@ -1393,7 +1424,7 @@ def _record_lane_step(lanes, l, c, g, params, runs, works, grids, hists):
 def lane_keep_steps(lanes, case_of, works, steps):
     """Keep the ordinary step that lane_advance just took in every lane of a batch that
     records bands (:func:`_keep_step`, into steps[l], lane l's buffer), from the lane's
-    previous-step rows (the scratch rows of the previous step, work[20] and work[11:15],
+    previous-step rows (the scratch rows of the previous step, W_Y_PREV and W_Q_PREV,
     serve as their copy until the lane hands its run back). One call per round of steps:
     a call per lane and step, with its arguments, would cost as much as the force
     samples."""
@@ -1402,396 +1433,183 @@ def lane_keep_steps(lanes, case_of, works, steps):
             continue
         work = works[l]
         forces = work[W_FORCES]
-        y = work[20]
-        q = work[11:15]
+        y = work[W_Y_PREV]
+        q = work[W_Q_PREV:W_Q_PREV + 4]
         _lane_force_samples(lanes, l, forces)
         if not _samples_finite(forces):
             for i in range(N_STATE):
                 y[i] = lanes[(LN_Y_PREV + i) * LANES + l]
                 for j in range(4):
                     q[j, i] = lanes[(LN_Q_PREV + N_STATE * j + i) * LANES + l]
-        _keep_step(work[BAND_CURSOR], steps[l], lanes[LN_T_PREV * LANES + l],
-                   lanes[LN_H_PREV * LANES + l], lanes[LN_T * LANES + l],
-                   lanes[LN_HELD * LANES + l] == 1.0, y, q, forces)
+        step = Dense(lanes[LN_T_PREV * LANES + l], lanes[LN_H_PREV * LANES + l], y, q)
+        _keep_step(work[BAND_CURSOR], steps[l], step, lanes[LN_T * LANES + l],
+                   lanes[LN_HELD * LANES + l] == 1.0, forces)
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _case_start(p, grid, out, hist, work, run, values):
-    """Set up a case: NaN results, history and band values, the initial state, its
-    first stage and step size, the run state. Returns (status, done): done True if the
-    case ended before its first step with nothing more to record (invalid inputs, no
-    geometry at the start)."""
-    for i in range(N_OUT):
-        out[i] = np.nan
-    for i in range(hist.shape[0]):
-        for j in range(N_HIST):
-            hist[i, j] = np.nan
-    values[G_T_STAR][:] = np.nan
-    values[G_TIME][:] = np.nan
-    values[G_TIME_FACTORED][:] = np.nan
-    values[G_T_NORMALIZED][:] = np.nan
-    work[BAND_CURSOR, :] = 0.0
-    out[O_N_STEPS] = 0.0
-    out[O_N_REJECTED] = 0.0
-    out[O_N_RHS] = 0.0
-    status = _validate(p)
-    if status != ST_RUNNING:
-        return status, True
-
-    kt = p[P_K_T]
-    mu_t = 0.0 if math.isinf(kt) else 1.0 / kt
-    fr = p[P_FROUDE]
-    inv_fr2 = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
-    k0 = work[0]
-    y = work[15]
-    work[11:15, :] = 0.0  # q_prev
-    work[20, :] = 0.0  # y_prev
-    work[:, Y_PHASE] = PHASE_OPENING
-    y[Y_XF] = 0.0
-    y[Y_UF] = p[P_DXDT0]
-    y[Y_R] = p[P_R0]
-    y[Y_W] = p[P_DRDT0]
-    y[Y_GAMMA] = p[P_GAMMA0]
-    fx, ok = rhs(y, p, mu_t, inv_fr2, k0)
-    if not ok:
-        return ST_GEOMETRY_IMPOSSIBLE, True
-    start_finite = True
-    for i in range(N_STATE):
-        start_finite &= math.isfinite(k0[i])
-    i_grid = 0
-    while i_grid < grid.shape[0] and grid[i_grid] < 0.0:
-        i_grid += 1
-    status = ST_RUNNING if start_finite else ST_NON_FINITE
-    if status == ST_RUNNING and fx < 0.0:
-        status = ST_SLACK_LINES
-
-    run[RS_T] = 0.0
-    run[RS_H] = _initial_step(y, k0, p, mu_t, inv_fr2, p[P_RTOL], p[P_ATOL], work[18], work[19])
-    # Samples of f_x, every half step: (t1, f1) the latest, (t0, f0) the one before.
-    run[RS_T0], run[RS_F0] = 0.0, -np.inf
-    run[RS_T1], run[RS_F1] = 0.0, fx
-    run[RS_BEST_T], run[RS_BEST_F] = 0.0, fx
-    run[RS_T_PREV], run[RS_H_PREV] = 0.0, 0.0
-    # The opening's peak, kept when the held phase starts its own search.
-    run[RS_OPEN_T], run[RS_OPEN_F] = np.nan, np.nan
-    # The end of the current phase and the status that reaching it sets.
-    run[RS_T_STOP] = p[P_T_MAX]
-    run[RS_STOP_STATUS] = ST_NOT_INFLATED_BY_T_MAX
-    run[RS_STATUS] = status
-    run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
-    run[RS_OPENING_STATUS] = ST_RUNNING
-    run[RS_N_STEPS] = 0.0
-    run[RS_N_REJECTED] = 0.0
-    run[RS_N_RHS] = 2.0  # the first stage and the initial step's trial
-    run[RS_I_GRID] = i_grid
-    run[RS_HELD] = 0.0
-    run[RS_MU_T] = mu_t
-    run[RS_INV_FR2] = inv_fr2
-    return status, False
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _step_ready(p, run):
-    """Whether the case takes another step (then its step size, cut at the end of the
-    phase, is in run[RS_H]); if not, run[RS_STATUS] says why."""
-    if run[RS_STATUS] != ST_RUNNING:
-        return False
-    if run[RS_N_STEPS] >= int(p[P_MAX_STEPS]):
-        run[RS_STATUS] = ST_STEP_LIMIT
-        return False
-    t = run[RS_T]
-    t_stop = run[RS_T_STOP]
-    if t_stop - t <= 1e-12 * t_stop:
-        run[RS_STATUS] = run[RS_STOP_STATUS]
-        return False
-    h = min(run[RS_H], t_stop - t)
-    if not (h > 1e-13 * max(1.0, abs(t))):  # also catches a NaN step size
-        run[RS_STATUS] = run[RS_LAST_FAILURE]
-        return False
-    run[RS_H] = h
-    return True
-
-
-@njit(**STEP_JIT_OPTIONS)
-def _reject_step(run, lanes, l):
-    """A step of lane l that fails (a stage off the geometry, a non-finite or too large
-    error): a smaller step, and the failure that a step size underflow would report.
-    Returns False for an accepted step."""
-    err = lanes[LN_ERR * LANES + l]
-    if lanes[LN_OK * LANES + l] != 1.0:
-        # A stage left the cone-sphere geometry: a smaller step may stay inside it.
-        run[RS_LAST_FAILURE] = ST_GEOMETRY_IMPOSSIBLE
-        run[RS_H] *= 0.25
-    elif not math.isfinite(err):
-        run[RS_LAST_FAILURE] = ST_NON_FINITE
-        run[RS_H] *= 0.1
-    elif err > 1.0:
-        run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
-        run[RS_H] *= max(FACTOR_MIN, _step_factor(err))
+# ---------------------------------------------------------------------------------------
+# Bands: a case's force on the band grids from its kept steps, and the histograms
+# ---------------------------------------------------------------------------------------
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _band_forces(axis, scale, lo, hi, step, model, held, values):
+    """values[j] = f_x at t* = axis[j] * scale on the dense output of the step
+    (:class:`Dense`) for lo <= j < hi: the bits of :func:`model_rhs` at
+    :func:`_dense_eval`'s state, in loops without calls or branches, which compile to
+    vector instructions."""
+    points = axis[lo:hi]
+    out = values[lo:hi]
+    p = model.p
+    t, h, y, q = step
+    if held:
+        _, inv_mass = held_constants(p[P_K_C], p[P_B_X], model.mu_t)
+        for j in range(points.shape[0]):
+            theta = (points[j] * scale - t) / h
+            force, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
+                                     _dense_component(y, q, Y_GAMMA, theta), p[P_C_D],
+                                     p[P_B_X], inv_mass, model.inv_fr2)
+            out[j] = force * (8.0 / 3.0)
     else:
-        return False
-    run[RS_N_REJECTED] += 1.0
-    return True
+        coefficients = case_coefficients(p, model.mu_t, model.inv_fr2)
+        for j in range(points.shape[0]):
+            theta = (points[j] * scale - t) / h
+            force, _, _, _, _, ok = opening_terms(
+                _dense_component(y, q, Y_UF, theta), _dense_component(y, q, Y_R, theta),
+                _dense_component(y, q, Y_W, theta), _dense_component(y, q, Y_GAMMA, theta),
+                coefficients)
+            out[j] = force * (8.0 / 3.0) if ok else np.nan
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _start_held_phase(p, run, work):
-    """Full inflation in the continued mode: restart on the held canopy from the
-    projected state (r_c = 1, dr_c/dt* = 0, dx_f/dt* kept), with a new first stage, a
-    new initial step and a new peak search."""
-    t = run[RS_T]
-    run[RS_OPENING_STATUS] = run[RS_STATUS]
-    run[RS_OPEN_T], run[RS_OPEN_F] = run[RS_BEST_T], run[RS_BEST_F]
-    run[RS_HELD] = 1.0
-    work[:, Y_PHASE] = PHASE_HELD
-    y = work[15]
-    y[Y_R] = 1.0
-    y[Y_W] = 0.0
-    mu_t = run[RS_MU_T]
-    inv_fr2 = run[RS_INV_FR2]
-    fx, _ = model_rhs(y, p, mu_t, inv_fr2, work[0])
-    run[RS_H] = _initial_step(y, work[0], p, mu_t, inv_fr2, p[P_RTOL], p[P_ATOL], work[18],
-                              work[19])
-    run[RS_N_RHS] += 2.0
-    run[RS_BEST_T], run[RS_BEST_F] = t, fx
-    run[RS_T1], run[RS_F1] = t, fx
-    run[RS_T0], run[RS_F0] = t, -np.inf
-    run[RS_T_PREV], run[RS_H_PREV] = t, 0.0
-    t_end_held = (1.0 + p[P_POST_INFLATION]) * t
-    run[RS_T_STOP] = min(p[P_T_MAX], t_end_held)
-    run[RS_STOP_STATUS] = (ST_END_REACHED if t_end_held <= p[P_T_MAX]
-                           else ST_NOT_INFLATED_BY_T_MAX)
-    run[RS_STATUS] = ST_SLACK_LINES if fx < 0.0 else ST_RUNNING
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _record_force(axis, scale, i_grid, step, t_end, model, held, values):
+    """f_x at the band grid points axis[i] * scale (t*) from i_grid (no point below zero:
+    :func:`_first_point`) up to t_end, on the dense output of the step (:class:`Dense`,
+    phase ``held``), into values[i]. Returns the next grid index."""
+    n = axis.shape[0]
+    end = i_grid
+    while end < n and axis[end] * scale <= t_end:
+        end += 1
+    if end > i_grid:
+        _band_forces(axis, scale, i_grid, end, step, model, held, values)
+    return end
 
 
-@njit(**STEP_JIT_OPTIONS)
-def _step_finish(lanes, l, p, run, work, grid, hist, bands, steps, out):
-    """The step that lane l computed for the case: rejected (a smaller step), or accepted
-    and cut at a terminal event inside it, its history and peak search recorded, the
-    step kept in ``steps`` for the band values (with ``bands``), the state advanced, and
-    the next step size chosen (or the held phase started at full inflation in the
-    continued mode)."""
-    run[RS_N_RHS] += 6.0
-    if _reject_step(run, lanes, l):
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _interpolate_forces(axis, scale, i_grid, span, quartic, values):
+    """As :func:`_record_force` over the step's ``span`` (t, h, t_end), from the
+    ``quartic`` (f0, a1, a2, a3, a4): f0 + theta (a1 + theta (a2 + theta (a3 + theta
+    a4))) of the step's force samples (QUARTIC), from i_grid on (no point below zero:
+    :func:`_first_point`). The points are found first, then evaluated in a loop without
+    branches, which compiles to vector instructions."""
+    t, h, t_end = span
+    f0, a1, a2, a3, a4 = quartic
+    n = axis.shape[0]
+    end = i_grid
+    while end < n and axis[end] * scale <= t_end:
+        end += 1
+    inv_h = 1.0 / h
+    for i in range(i_grid, end):
+        theta = (axis[i] * scale - t) * inv_h
+        values[i] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
+    return end
+
+
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _first_point(axis, scale):
+    """The first band grid point at or after t* = 0 (axis[i] * scale), or past a
+    grid without one."""
+    i = 0
+    while i < axis.shape[0] and axis[i] * scale < 0.0:
+        i += 1
+    return i
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _samples_finite(forces):
+    """Whether a step's band values come from its force samples (all finite)."""
+    return (math.isfinite(forces[0]) and math.isfinite(forces[1]) and math.isfinite(forces[2])
+            and math.isfinite(forces[3]) and math.isfinite(forces[4]))
+
+
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _keep_step(cursor, steps, step, t_end, held, forces):
+    """Keep the accepted step (:class:`Dense`) cut at t_end (phase ``held``) as the next
+    row of ``steps`` for the case's band values: its times and force samples, and its
+    starting state and dense output where the samples are not all finite. A full buffer
+    sets the cursor's count to STEPS_OVERFLOW (the caller integrates again with more
+    room)."""
+    n = int(cursor[C_KEPT])
+    if n < 0:
         return
-    # Accepted step [t, t + h], cut at a terminal event inside it.
-    mu_t = run[RS_MU_T]
-    inv_fr2 = run[RS_INV_FR2]
-    t = run[RS_T]
-    h = run[RS_H]
-    held = run[RS_HELD] == 1.0
-    err = lanes[LN_ERR * LANES + l]
-    q = work[7:11]
-    y = work[15]
-    y_new = work[16]
-    y_tmp = work[18]
-    d_tmp = work[19]
-    _unload_lane(lanes, l, work)
-    run[RS_N_STEPS] += 1.0
-    run[RS_LAST_FAILURE] = ST_STEP_SIZE_UNDERFLOW
-    fx_new = lanes[LN_FX_NEW * LANES + l]
-    n_rhs = 0
-    theta_end, status = _terminal_event(y, y_new, q, p[P_R_COLLAPSE], p[P_U_STALL], y_tmp)
-    if status != ST_RUNNING:
-        _dense_eval(y, q, theta_end, y_new)
-        fx_new, ok = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
-        n_rhs += 1
-        if not ok:
-            fx_new = -np.inf
-    if fx_new < 0.0 and math.isfinite(fx_new):
-        # The lines went slack before the step's end (or its event).
-        theta_end, n_eval = _locate_slack(y, q, theta_end, run[RS_F1], fx_new, p, mu_t, inv_fr2,
-                                          y_tmp, d_tmp)
-        status = ST_SLACK_LINES
-        _dense_eval(y, q, theta_end, y_new)
-        fx_new, _ = model_rhs(y_new, p, mu_t, inv_fr2, d_tmp)
-        n_rhs += n_eval + 1
-    t_end = t + theta_end * h
-
-    i_grid, n_eval = _record_history(grid, int(run[RS_I_GRID]), t, h, t_end, y, q, p, mu_t,
-                                     inv_fr2, hist, y_tmp, d_tmp)
-    run[RS_I_GRID] = i_grid
-    n_rhs += n_eval
-    fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
-    forces = work[W_FORCES]
-    if bands:
-        _lane_force_samples(lanes, l, forces)
-        if theta_end != 1.0 or status != ST_RUNNING:
-            forces[0] = np.nan  # an event or slack lines in the step: the model point by point
-    (run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T], run[RS_BEST_F],
-     n_eval) = _track_peak(run[RS_T0], run[RS_F0], run[RS_T1], run[RS_F1], run[RS_BEST_T],
-                           run[RS_BEST_F], theta_end, fx_new, fx_mid, t, h, y, q,
-                           run[RS_T_PREV], run[RS_H_PREV], work[20], work[11:15], p, mu_t,
-                           inv_fr2, y_tmp, d_tmp)
-    n_rhs += n_eval
-    if bands:
-        _keep_step(work[BAND_CURSOR], steps, t, h, t_end, held, y, q, forces)
-    run[RS_N_RHS] += n_rhs
-
-    # Advance.
-    for i in range(N_STATE):
-        work[20, i] = y[i]
-        for j in range(4):
-            work[11 + j, i] = q[j, i]
-        y[i] = y_new[i]
-        work[0, i] = work[6, i]
-    run[RS_T_PREV], run[RS_H_PREV] = t, h
-    run[RS_T] = t_end
-    run[RS_STATUS] = status
-    if status == ST_INFLATED:
-        out[O_T_INFLATION] = t_end
-        out[O_FX_AT_INFLATION] = run[RS_F1]
-        out[O_X_AT_INFLATION] = y[Y_XF]
-        out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
-        if p[P_MODE] == MODE_CONTINUED:
-            _start_held_phase(p, run, work)
-            return
-    if status != ST_RUNNING:
+    if n == steps.shape[0]:
+        cursor[C_KEPT] = STEPS_OVERFLOW
         return
-    factor = FACTOR_MAX if err == 0.0 else min(FACTOR_MAX, _step_factor(err))
-    run[RS_H] = h * factor
+    kept = steps[n]
+    kept[STEP_TIMES, KS_T] = step.t
+    kept[STEP_TIMES, KS_H] = step.h
+    kept[STEP_TIMES, KS_T_END] = t_end
+    kept[STEP_TIMES, KS_PHASE] = PHASE_HELD if held else PHASE_OPENING
+    for i in range(N_FORCE_SAMPLES):
+        kept[STEP_FORCES, i] = forces[i]
+    if not _samples_finite(forces):
+        for i in range(N_STATE):
+            kept[STEP_Y, i] = step.y[i]
+            for j in range(4):
+                kept[STEP_Q + j, i] = step.q[j, i]
+    cursor[C_KEPT] = n + 1
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _case_end(p, run, work, out):
-    """The results of a case whose integration has ended; returns its status (the
-    opening's in the continued mode, or ST_HELD_PHASE_FAILED where the held phase
-    failed numerically)."""
-    y = work[15]
-    status = int(run[RS_STATUS])
-    out[O_N_STEPS] = run[RS_N_STEPS]
-    out[O_N_REJECTED] = run[RS_N_REJECTED]
-    out[O_N_RHS] = run[RS_N_RHS]
-    out[O_T_END] = run[RS_T]
-    out[O_X_END] = y[Y_XF]
-    out[O_VELOCITY_END] = y[Y_UF]
-    out[O_R_END] = y[Y_R]
-    out[O_GAMMA_END] = y[Y_GAMMA]
-    out[O_FX_END] = run[RS_F1]
-    best_t, best_f = run[RS_BEST_T], run[RS_BEST_F]
-    if run[RS_HELD] == 1.0:
-        open_t, open_f = run[RS_OPEN_T], run[RS_OPEN_F]
-        out[O_CONTINUED_END] = status
-        out[O_FX_MAX] = open_f
-        out[O_T_FX_MAX] = open_t
-        if best_f > open_f:
-            out[O_FX_PEAK] = best_f
-            out[O_T_FX_PEAK] = best_t
+def _replay_bands(steps, n_kept, model, t_inflation, band_grids, scales, values):
+    """The band values of an ended case from its kept steps, in one walk over them, into
+    values[G_*] (one buffer per grid of ``band_grids``): on t*, on the time grid times
+    scales[CS_TIME_TO_T_STAR] and times scales[CS_TIME_TO_T_STAR_FACTORED], and (for a
+    case that inflated) on t / t_i*. A step's values come from the quartic through its
+    force samples (its coefficients computed once for every grid), or from the model on
+    its dense output point by point where the samples are not all finite."""
+    grid_t_star, grid_time = band_grids[G_T_STAR], band_grids[G_TIME]
+    grid_factored, grid_t_normalized = band_grids[G_TIME_FACTORED], band_grids[G_T_NORMALIZED]
+    to_t_star, to_t_star_factored = scales[CS_TIME_TO_T_STAR], scales[CS_TIME_TO_T_STAR_FACTORED]
+    normalized = math.isfinite(t_inflation)
+    i_star = _first_point(grid_t_star, 1.0)
+    i_time = _first_point(grid_time, to_t_star)
+    i_factored = _first_point(grid_factored, to_t_star_factored)
+    i_norm = _first_point(grid_t_normalized, t_inflation)
+    for s in range(n_kept):
+        kept = steps[s]
+        t, h, t_end = kept[STEP_TIMES, KS_T], kept[STEP_TIMES, KS_H], kept[STEP_TIMES, KS_T_END]
+        forces = kept[STEP_FORCES]
+        if _samples_finite(forces):
+            f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
+            quartic = (f0,
+                       Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4,
+                       Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4,
+                       Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4,
+                       Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4)
+            span = (t, h, t_end)
+            i_star = _interpolate_forces(grid_t_star, 1.0, i_star, span, quartic,
+                                         values[G_T_STAR])
+            i_time = _interpolate_forces(grid_time, to_t_star, i_time, span, quartic,
+                                         values[G_TIME])
+            i_factored = _interpolate_forces(grid_factored, to_t_star_factored, i_factored, span,
+                                             quartic, values[G_TIME_FACTORED])
+            if normalized:
+                i_norm = _interpolate_forces(grid_t_normalized, t_inflation, i_norm, span,
+                                             quartic, values[G_T_NORMALIZED])
         else:
-            out[O_FX_PEAK] = open_f
-            out[O_T_FX_PEAK] = open_t
-        if status == ST_STEP_LIMIT or status == ST_STEP_SIZE_UNDERFLOW or status == ST_NON_FINITE:
-            return ST_HELD_PHASE_FAILED
-        return int(run[RS_OPENING_STATUS])
-    if run[RS_N_STEPS] > 0 or status == ST_INFLATED or status == ST_SLACK_LINES:
-        out[O_FX_MAX] = best_f
-        out[O_T_FX_MAX] = best_t
-        out[O_FX_PEAK] = best_f
-        out[O_T_FX_PEAK] = best_t
-    return status
-
-
-@njit(**JIT_OPTIONS)
-def integrate(p, grid, out, hist, work):
-    """:func:`integrate_on_grids` without band grids: the results, and the history on
-    ``grid`` into ``hist``. Returns the status code (ST_*) of the opening."""
-    no_axis = np.empty(0)
-    no_values = (no_axis, no_axis, no_axis, no_axis)
-    return integrate_on_grids(p, grid, out, hist, work, no_values, np.ones(N_CASE_SCALES),
-                              no_values, np.empty((0, STEP_ROWS, N_STATE)))
-
-
-@njit(**JIT_OPTIONS)
-def integrate_on_grids(p, grid, out, hist, work, band_grids, scales, values, steps):
-    """Integrate one case from t* = 0 to full inflation (r_c = 1) or another end; in the
-    continued mode, on with the canopy held at r_c = 1 to t* = (1 + post_inflation) t_i*.
-
-    Parameters
-    ----------
-    p : float64[N_PARAMS], the case (layout P_*).
-    grid : float64[m], ascending t* at which to record the history (may be empty).
-    out : float64[N_OUT], filled with the results (layout O_*).
-    hist : float64[m, N_HIST], filled with the history on ``grid`` (NaN after the end).
-    work : float64[N_WORK, N_ROW], scratch space (stages, dense output, states),
-        passed in so that a batch allocates it once per block of cases, not per case:
-        allocation inside a parallel loop serialises the threads.
-    band_grids : tuple of four ascending float64 grids, in the order G_*: t* (f_x there
-        into values[G_T_STAR]); a time unit, grid[i] * scales[CS_TIME_TO_T_STAR] in t*
-        (into values[G_TIME]); the same unit at grid[i] *
-        scales[CS_TIME_TO_T_STAR_FACTORED] (into values[G_TIME_FACTORED]; may be empty);
-        t / t_i*, at grid[i] * t_i* (into values[G_T_NORMALIZED], only for a case that
-        inflates).
-    scales : float64[N_CASE_SCALES], the case's scales (layout CS_*; the force ones are
-        for the caller's counting).
-    values : tuple of four float64 arrays, one per band grid and as long.
-    steps : float64[k, STEP_ROWS, N_STATE], buffer of the case's steps, kept for the
-        band values, which are evaluated once the case has ended (unused without band
-        grids). A case of more than k steps leaves work[BAND_CURSOR, C_KEPT] =
-        STEPS_OVERFLOW and its band values NaN: the caller integrates the case again
-        with a larger buffer (the results are the same).
-
-    Band values are NaN where the case had ended; their evaluations are not counted in
-    O_N_RHS, so that the results do not depend on the band grids. A band value is the
-    quartic through the force samples of the step that holds its point (f_x at theta =
-    0, 1/4, 1/2, 3/4, 1 on its dense output: within 2e-8 of the peak of the model point
-    by point), or the model on the dense output in a step cut at an event or
-    where the lines go slack.
-
-    Returns the status code (ST_*) of the opening.
-
-    Ends of the opening: full inflation (ST_INFLATED), collapse, stall, t_max, the step
-    limit, a failure, or the line force turning negative (ST_SLACK_LINES: the lines
-    would be in compression, which inelastic lines cannot carry; located where f_x = 0 on
-    the dense output; f_x is checked at the end of every step, so a dip below zero that
-    recovers within one step is not seen).
-
-    The continued mode (p[P_MODE] = MODE_CONTINUED, beyond [1]): at full inflation the
-    integrator restarts from the projected state (x_f, dx_f/dt*, r_c = 1, dr_c/dt* = 0,
-    gamma) on :func:`rhs_held`, with a new first stage (FSAL reset), a new initial step
-    and a new peak search, so that no step, dense output or peak bracket spans the switch
-    (f_x jumps there: the opening's radial motion stops at once). The projection keeps
-    dx_f/dt*: the impulse that stopping the canopy's radial motion would pass through the
-    inelastic lines is not modelled. The held phase ends at t* = (1 + post_inflation)
-    t_i* (ST_END_REACHED), or earlier at a stall, slack lines, t_max or a failure; its
-    end goes to out[O_CONTINUED_END] and the case's status stays ST_INFLATED, unless the
-    held phase failed numerically (step limit, step-size underflow, non-finite state):
-    then the case's status is ST_HELD_PHASE_FAILED. max_steps counts the steps of both
-    phases.
-
-    Results: O_FX_MAX, O_T_FX_MAX are the paper's f_x0 (the peak up to full inflation,
-    or up to the end of a case that did not inflate); O_FX_PEAK, O_T_FX_PEAK the peak
-    over the whole history (equal to them in the paper mode); O_*_AT_INFLATION the state
-    and f_x at r_c = 1 (from the opening's equations); O_*_END the end of the history.
-    """
-    run = np.empty(N_RUN)
-    status, done = _case_start(p, grid, out, hist, work, run, values)
-    if done:
-        return status
-    lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
-    bands = (band_grids[G_T_STAR].shape[0] + band_grids[G_TIME].shape[0]
-             + band_grids[G_TIME_FACTORED].shape[0] + band_grids[G_T_NORMALIZED].shape[0] > 0)
-    while _step_ready(p, run):
-        load_lane(lanes, 0, p, run, work, False)
-        lane_step(lanes)
-        if bands:
-            lane_quarter_forces(lanes)
-        _step_finish(lanes, 0, p, run, work, grid, hist, bands, steps, out)
-    status = _case_end(p, run, work, out)
-    if bands and work[BAND_CURSOR, C_KEPT] >= 0.0:
-        _replay_bands(steps, int(work[BAND_CURSOR, C_KEPT]), p, run[RS_MU_T], run[RS_INV_FR2],
-                      out[O_T_INFLATION], band_grids, scales, values)
-    return status
-
-
-
-def new_work():
-    """Scratch space for :func:`integrate`."""
-    return np.empty((N_WORK, N_ROW))
-
-
-@njit(**JIT_OPTIONS)
-def _block_bounds(n, n_blocks, block):
-    return (block * n) // n_blocks, ((block + 1) * n) // n_blocks
+            held = kept[STEP_TIMES, KS_PHASE] == PHASE_HELD
+            step = Dense(t, h, kept[STEP_Y], kept[STEP_Q:STEP_Q + 4])
+            i_star = _record_force(grid_t_star, 1.0, i_star, step, t_end, model, held,
+                                   values[G_T_STAR])
+            i_time = _record_force(grid_time, to_t_star, i_time, step, t_end, model, held,
+                                   values[G_TIME])
+            i_factored = _record_force(grid_factored, to_t_star_factored, i_factored, step,
+                                       t_end, model, held, values[G_TIME_FACTORED])
+            if normalized:
+                i_norm = _record_force(grid_t_normalized, t_inflation, i_norm, step, t_end,
+                                       model, held, values[G_T_NORMALIZED])
+        if (i_star == grid_t_star.shape[0] and i_time == grid_time.shape[0]
+                and i_factored == grid_factored.shape[0]
+                and (i_norm == grid_t_normalized.shape[0] or not normalized)):
+            break
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1885,33 +1703,392 @@ def _lane_values(values, l):
             values[G_T_NORMALIZED][l])
 
 
+# ---------------------------------------------------------------------------------------
+# Phase switches (see Phases above)
+# ---------------------------------------------------------------------------------------
 @njit(**STEP_JIT_OPTIONS)
-def _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids, hists, out, status,
-                 works, runs, steps, values, band_grids, case_scales, edges, counts,
-                 count_bands):
+def _start_held_phase(p, run, work):
+    """Full inflation in the continued mode: restart on the held canopy from the
+    projected state (r_c = r_target = 1, dr_c/dt* = 0, dx_f/dt* kept), with a new first
+    stage, a new initial step and a new peak search, to t* = (1 + post_inflation) t_i*
+    (or t_max)."""
+    t = run.t
+    run.opening_status = run.status
+    run.open_t, run.open_f = run.best_t, run.best_f
+    run.phase = PHASE_HELD
+    work[:, Y_PHASE] = PHASE_HELD
+    y = work[W_Y]
+    y[Y_R] = run.r_target
+    y[Y_W] = 0.0
+    model = Model(p, run.mu_t, run.inv_fr2)
+    fx, _ = model_rhs(y, model, work[W_K_FIRST])
+    run.h = _initial_step(y, work[W_K_FIRST], model, work)
+    run.n_rhs += 2.0
+    run.best_t, run.best_f = t, fx
+    run.t1, run.f1 = t, fx
+    run.t0, run.f0 = t, -np.inf
+    run.t_prev, run.h_prev = t, 0.0
+    t_end_held = (1.0 + p[P_POST_INFLATION]) * t
+    run.t_stop = min(p[P_T_MAX], t_end_held)
+    run.stop_status = (ST_END_REACHED if t_end_held <= p[P_T_MAX]
+                       else ST_NOT_INFLATED_BY_T_MAX)
+    run.status = ST_SLACK_LINES if fx < 0.0 else ST_RUNNING
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _end_phase(case, run, work):
+    """What follows the step that ended a phase with run.status (not ST_RUNNING): at full
+    inflation (ST_INFLATED), the results there and, in the continued mode, the held
+    phase (:func:`_start_held_phase`); any other end ends the case. The one place that
+    chains the phases: a new phase starts here, after the event that ends the one
+    before."""
+    if run.status != ST_INFLATED:
+        return
+    out = case.out
+    y = work[W_Y]
+    out[O_T_INFLATION] = run.t
+    out[O_FX_AT_INFLATION] = run.f1
+    out[O_X_AT_INFLATION] = y[Y_XF]
+    out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
+    if case.p[P_MODE] == MODE_CONTINUED:
+        _start_held_phase(case.p, run, work)
+
+
+# ---------------------------------------------------------------------------------------
+# Drivers: a case from start to end, one case, a block of cases in lanes, batches
+# ---------------------------------------------------------------------------------------
+@njit(**STEP_JIT_OPTIONS)
+def _case_start(case, run, work, values):
+    """Set up a case (:class:`CaseIO`): NaN results, history and band values, the initial
+    state, its first stage and step size, the run record in its opening phase. Returns
+    (status, done): done True if the case ended before its first step with nothing more
+    to record (invalid inputs, no geometry at the start)."""
+    p, grid, hist, out = case
+    for i in range(N_OUT):
+        out[i] = np.nan
+    for i in range(hist.shape[0]):
+        for j in range(N_HIST):
+            hist[i, j] = np.nan
+    values[G_T_STAR][:] = np.nan
+    values[G_TIME][:] = np.nan
+    values[G_TIME_FACTORED][:] = np.nan
+    values[G_T_NORMALIZED][:] = np.nan
+    work[BAND_CURSOR, :] = 0.0
+    out[O_N_STEPS] = 0.0
+    out[O_N_REJECTED] = 0.0
+    out[O_N_RHS] = 0.0
+    status = _validate(p)
+    if status != ST_RUNNING:
+        return status, True
+
+    kt = p[P_K_T]
+    mu_t = 0.0 if math.isinf(kt) else 1.0 / kt
+    fr = p[P_FROUDE]
+    inv_fr2 = 0.0 if math.isinf(fr) else 1.0 / (fr * fr)
+    model = Model(p, mu_t, inv_fr2)
+    k0 = work[W_K_FIRST]
+    y = work[W_Y]
+    work[W_Q_PREV:W_Q_PREV + 4, :] = 0.0
+    work[W_Y_PREV, :] = 0.0
+    work[:, Y_PHASE] = PHASE_OPENING
+    y[Y_XF] = 0.0
+    y[Y_UF] = p[P_DXDT0]
+    y[Y_R] = p[P_R0]
+    y[Y_W] = p[P_DRDT0]
+    y[Y_GAMMA] = p[P_GAMMA0]
+    fx, ok = rhs(y, p, mu_t, inv_fr2, k0)
+    if not ok:
+        return ST_GEOMETRY_IMPOSSIBLE, True
+    start_finite = True
+    for i in range(N_STATE):
+        start_finite &= math.isfinite(k0[i])
+    i_grid = 0
+    while i_grid < grid.shape[0] and grid[i_grid] < 0.0:
+        i_grid += 1
+    status = ST_RUNNING if start_finite else ST_NON_FINITE
+    if status == ST_RUNNING and fx < 0.0:
+        status = ST_SLACK_LINES
+
+    run.t = 0.0
+    run.h = _initial_step(y, k0, model, work)
+    # Samples of f_x, every half step: (t1, f1) the latest, (t0, f0) the one before.
+    run.t0, run.f0 = 0.0, -np.inf
+    run.t1, run.f1 = 0.0, fx
+    run.best_t, run.best_f = 0.0, fx
+    run.t_prev, run.h_prev = 0.0, 0.0
+    # The opening's peak, kept when the held phase starts its own search.
+    run.open_t, run.open_f = np.nan, np.nan
+    # The opening phase's limits: full inflation, or t_max.
+    run.phase = PHASE_OPENING
+    run.r_target = 1.0
+    run.t_stop = p[P_T_MAX]
+    run.stop_status = ST_NOT_INFLATED_BY_T_MAX
+    run.status = status
+    run.last_failure = ST_STEP_SIZE_UNDERFLOW
+    run.opening_status = ST_RUNNING
+    run.n_steps = 0.0
+    run.n_rejected = 0.0
+    run.n_rhs = 2.0  # the first stage and the initial step's trial
+    run.i_grid = i_grid
+    run.mu_t = mu_t
+    run.inv_fr2 = inv_fr2
+    return status, False
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _step_finish(lanes, l, case, run, work, steps, bands):
+    """The step that lane l computed for the case (:class:`CaseIO`): rejected (a smaller
+    step), or accepted and cut at a terminal event inside it, its history and peak search
+    recorded, the step kept in ``steps`` for the band values (with ``bands``), the state
+    advanced, and the next step size chosen (or the phase ended, :func:`_end_phase`)."""
+    run.n_rhs += 6.0
+    if _reject_step(run, lanes, l):
+        return
+    # Accepted step [t, t + h], cut at a terminal event inside it.
+    p = case.p
+    model = Model(p, run.mu_t, run.inv_fr2)
+    t = run.t
+    h = run.h
+    held = run.phase == PHASE_HELD
+    err = lanes[LN_ERR * LANES + l]
+    q = work[W_Q:W_Q + 4]
+    y = work[W_Y]
+    y_new = work[W_Y_NEW]
+    d_tmp = work[W_D_TMP]
+    step = Dense(t, h, y, q)
+    _unload_lane(lanes, l, work)
+    run.n_steps += 1.0
+    run.last_failure = ST_STEP_SIZE_UNDERFLOW
+    fx_new = lanes[LN_FX_NEW * LANES + l]
+    n_rhs = 0
+    theta_end, status = _terminal_event(y, y_new, q, p, run.r_target, work[W_Y_TMP])
+    if status != ST_RUNNING:
+        _dense_eval(y, q, theta_end, y_new)
+        fx_new, ok = model_rhs(y_new, model, d_tmp)
+        n_rhs += 1
+        if not ok:
+            fx_new = -np.inf
+    if fx_new < 0.0 and math.isfinite(fx_new):
+        # The lines went slack before the step's end (or its event).
+        theta_end, n_eval = _locate_slack(y, q, theta_end, run.f1, fx_new, model, work)
+        status = ST_SLACK_LINES
+        _dense_eval(y, q, theta_end, y_new)
+        fx_new, _ = model_rhs(y_new, model, d_tmp)
+        n_rhs += n_eval + 1
+    t_end = t + theta_end * h
+
+    i_grid, n_eval = _record_history(case.grid, run.i_grid, step, t_end, model, case.hist, work)
+    run.i_grid = i_grid
+    n_rhs += n_eval
+    fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
+    forces = work[W_FORCES]
+    if bands:
+        _lane_force_samples(lanes, l, forces)
+        if theta_end != 1.0 or status != ST_RUNNING:
+            forces[0] = np.nan  # an event or slack lines in the step: the model point by point
+    prev = Dense(run.t_prev, run.h_prev, work[W_Y_PREV], work[W_Q_PREV:W_Q_PREV + 4])
+    n_rhs += _track_peak(run, theta_end, fx_new, fx_mid, step, prev, model, work)
+    if bands:
+        _keep_step(work[BAND_CURSOR], steps, step, t_end, held, forces)
+    run.n_rhs += n_rhs
+
+    # Advance.
+    for i in range(N_STATE):
+        work[W_Y_PREV, i] = y[i]
+        for j in range(4):
+            work[W_Q_PREV + j, i] = q[j, i]
+        y[i] = y_new[i]
+        work[W_K_FIRST, i] = work[W_K_LAST, i]
+    run.t_prev, run.h_prev = t, h
+    run.t = t_end
+    run.status = status
+    if status != ST_RUNNING:
+        _end_phase(case, run, work)
+        return
+    factor = FACTOR_MAX if err == 0.0 else min(FACTOR_MAX, _step_factor(err))
+    run.h = h * factor
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _case_end(p, run, work, out):
+    """The results of a case whose integration has ended; returns its status (the
+    opening's in the continued mode, or ST_HELD_PHASE_FAILED where the held phase
+    failed numerically)."""
+    y = work[W_Y]
+    status = run.status
+    out[O_N_STEPS] = run.n_steps
+    out[O_N_REJECTED] = run.n_rejected
+    out[O_N_RHS] = run.n_rhs
+    out[O_T_END] = run.t
+    out[O_X_END] = y[Y_XF]
+    out[O_VELOCITY_END] = y[Y_UF]
+    out[O_R_END] = y[Y_R]
+    out[O_GAMMA_END] = y[Y_GAMMA]
+    out[O_FX_END] = run.f1
+    best_t, best_f = run.best_t, run.best_f
+    if run.phase == PHASE_HELD:
+        open_t, open_f = run.open_t, run.open_f
+        out[O_CONTINUED_END] = status
+        out[O_FX_MAX] = open_f
+        out[O_T_FX_MAX] = open_t
+        if best_f > open_f:
+            out[O_FX_PEAK] = best_f
+            out[O_T_FX_PEAK] = best_t
+        else:
+            out[O_FX_PEAK] = open_f
+            out[O_T_FX_PEAK] = open_t
+        if status == ST_STEP_LIMIT or status == ST_STEP_SIZE_UNDERFLOW or status == ST_NON_FINITE:
+            return ST_HELD_PHASE_FAILED
+        return run.opening_status
+    if run.n_steps > 0 or status == ST_INFLATED or status == ST_SLACK_LINES:
+        out[O_FX_MAX] = best_f
+        out[O_T_FX_MAX] = best_t
+        out[O_FX_PEAK] = best_f
+        out[O_T_FX_PEAK] = best_t
+    return status
+
+
+@njit(**JIT_OPTIONS)
+def integrate(p, grid, out, hist, work):
+    """:func:`integrate_on_grids` without band grids: the results, and the history on
+    ``grid`` into ``hist``. Returns the status code (ST_*) of the opening."""
+    no_axis = np.empty(0)
+    no_values = (no_axis, no_axis, no_axis, no_axis)
+    return integrate_on_grids(p, grid, out, hist, work,
+                              CaseBands(no_values, np.ones(N_CASE_SCALES), no_values,
+                                        np.empty((0, STEP_ROWS, N_STATE))))
+
+
+@njit(**JIT_OPTIONS)
+def integrate_on_grids(p, grid, out, hist, work, bands):
+    """Integrate one case from t* = 0 to full inflation (r_c = 1) or another end; in the
+    continued mode, on with the canopy held at r_c = 1 to t* = (1 + post_inflation) t_i*.
+
+    Parameters
+    ----------
+    p : float64[N_PARAMS], the case (layout P_*).
+    grid : float64[m], ascending t* at which to record the history (may be empty).
+    out : float64[N_OUT], filled with the results (layout O_*).
+    hist : float64[m, N_HIST], filled with the history on ``grid`` (NaN after the end).
+    work : float64[N_WORK, N_ROW], scratch space (stages, dense output, states),
+        passed in so that a batch allocates it once per block of cases, not per case:
+        allocation inside a parallel loop serialises the threads.
+    bands : :class:`CaseBands` (grids, scales, values, steps):
+    grids : tuple of four ascending float64 grids, in the order G_*: t* (f_x there
+        into values[G_T_STAR]); a time unit, grid[i] * scales[CS_TIME_TO_T_STAR] in t*
+        (into values[G_TIME]); the same unit at grid[i] *
+        scales[CS_TIME_TO_T_STAR_FACTORED] (into values[G_TIME_FACTORED]; may be empty);
+        t / t_i*, at grid[i] * t_i* (into values[G_T_NORMALIZED], only for a case that
+        inflates).
+    scales : float64[N_CASE_SCALES], the case's scales (layout CS_*; the force ones are
+        for the caller's counting).
+    values : tuple of four float64 arrays, one per band grid and as long.
+    steps : float64[k, STEP_ROWS, N_STATE], buffer of the case's steps, kept for the
+        band values, which are evaluated once the case has ended (unused without band
+        grids). A case of more than k steps leaves work[BAND_CURSOR, C_KEPT] =
+        STEPS_OVERFLOW and its band values NaN: the caller integrates the case again
+        with a larger buffer (the results are the same).
+
+    Band values are NaN where the case had ended; their evaluations are not counted in
+    O_N_RHS, so that the results do not depend on the band grids. A band value is the
+    quartic through the force samples of the step that holds its point (f_x at theta =
+    0, 1/4, 1/2, 3/4, 1 on its dense output: within 2e-8 of the peak of the model point
+    by point), or the model on the dense output in a step cut at an event or
+    where the lines go slack.
+
+    Returns the status code (ST_*) of the opening.
+
+    Ends of the opening: full inflation (ST_INFLATED), collapse, stall, t_max, the step
+    limit, a failure, or the line force turning negative (ST_SLACK_LINES: the lines
+    would be in compression, which inelastic lines cannot carry; located where f_x = 0 on
+    the dense output; f_x is checked at the end of every step, so a dip below zero that
+    recovers within one step is not seen).
+
+    The continued mode (p[P_MODE] = MODE_CONTINUED, beyond [1]): at full inflation the
+    integrator restarts from the projected state (x_f, dx_f/dt*, r_c = 1, dr_c/dt* = 0,
+    gamma) on :func:`rhs_held`, with a new first stage (FSAL reset), a new initial step
+    and a new peak search, so that no step, dense output or peak bracket spans the switch
+    (f_x jumps there: the opening's radial motion stops at once). The projection keeps
+    dx_f/dt*: the impulse that stopping the canopy's radial motion would pass through the
+    inelastic lines is not modelled. The held phase ends at t* = (1 + post_inflation)
+    t_i* (ST_END_REACHED), or earlier at a stall, slack lines, t_max or a failure; its
+    end goes to out[O_CONTINUED_END] and the case's status stays ST_INFLATED, unless the
+    held phase failed numerically (step limit, step-size underflow, non-finite state):
+    then the case's status is ST_HELD_PHASE_FAILED. max_steps counts the steps of both
+    phases.
+
+    Results: O_FX_MAX, O_T_FX_MAX are the paper's f_x0 (the peak up to full inflation,
+    or up to the end of a case that did not inflate); O_FX_PEAK, O_T_FX_PEAK the peak
+    over the whole history (equal to them in the paper mode); O_*_AT_INFLATION the state
+    and f_x at r_c = 1 (from the opening's equations); O_*_END the end of the history.
+    """
+    # The run record is a view into ``runs``, which is used to the end (numba frees an
+    # array after its last use).
+    runs = np.empty(1, dtype=RUN_DTYPE)
+    case = CaseIO(p, grid, hist, out)
+    band_grids = bands.grids
+    status, done = _case_start(case, runs[0], work, bands.values)
+    if done:
+        return status
+    lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
+    on = (band_grids[G_T_STAR].shape[0] + band_grids[G_TIME].shape[0]
+          + band_grids[G_TIME_FACTORED].shape[0] + band_grids[G_T_NORMALIZED].shape[0] > 0)
+    while _step_ready(p, runs[0]):
+        load_lane(lanes, 0, p, runs[0], work, False)
+        lane_step(lanes)
+        if on:
+            lane_quarter_forces(lanes)
+        _step_finish(lanes, 0, case, runs[0], work, bands.steps, on)
+    status = _case_end(p, runs[0], work, out)
+    if on and work[BAND_CURSOR, C_KEPT] >= 0.0:
+        _replay_bands(bands.steps, int(work[BAND_CURSOR, C_KEPT]),
+                      Model(p, runs[0].mu_t, runs[0].inv_fr2), out[O_T_INFLATION], band_grids,
+                      bands.scales, bands.values)
+    return status
+
+
+def new_work():
+    """Scratch space for :func:`integrate`."""
+    return np.empty((N_WORK, N_ROW))
+
+
+@njit(**JIT_OPTIONS)
+def _block_bounds(n, n_blocks, block):
+    return (block * n) // n_blocks, ((block + 1) * n) // n_blocks
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
     """The scalar side of lane l in :func:`integrate_cases` after lane_advance left it
     something to do: finish its step (ATTEND_FINISH), end its case if it has ended (the
     results, the band values counted), and start the next cases of the block (up to hi)
     until one takes a step, handed to the lane; or none, and the lane is left empty.
-    ``restart``: start the lane's case again (after its steps buffer grew).
+    ``restart``: start the lane's case again (after its steps buffer grew). ``batch``
+    (:class:`Batch`), ``cases`` (:class:`LaneCases`), ``counting``
+    (:class:`BandCounts`).
 
     Returns the next case of the block to start; or -1 - that when the case's steps
     overflowed the steps buffers (the caller doubles them and calls again with
     ``restart``). Takes the batch's arrays whole and slices them here, without reference
     counting (see :func:`_record_lane_step`)."""
-    own_grids = grids.shape[0] > 1
-    mine = _lane_values(values, l)
+    own_grids = batch.grids.shape[0] > 1
+    mine = _lane_values(cases.values, l)
+    run = cases.runs[l]
+    work = cases.works[l]
+    case_of = cases.case_of
     c = case_of[l]
     if restart:
         g = c if own_grids else 0
-        _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l], mine)
+        _case_start(CaseIO(batch.params[c], batch.grids[g], batch.hists[g], batch.out[c]), run,
+                    work, mine)
     elif c >= 0:
         g = c if own_grids else 0
         attention = lanes[LN_ATTENTION * LANES + l]
-        _lane_to_run(lanes, l, runs[l], works[l])
+        _lane_to_run(lanes, l, run, work)
         if attention == ATTEND_FINISH:
-            _step_finish(lanes, l, params[c], runs[l], works[l], grids[g], hists[g],
-                         count_bands, steps[l], out[c])
+            _step_finish(lanes, l,
+                         CaseIO(batch.params[c], batch.grids[g], batch.hists[g], batch.out[c]),
+                         run, work, cases.steps[l], counting.on)
     # Until lane l holds a case that takes a step: end the one that has ended, start the
     # next.
     while True:
@@ -1923,94 +2100,94 @@ def _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids, hists
             next_case += 1
             case_of[l] = c
             g = c if own_grids else 0
-            code, done = _case_start(params[c], grids[g], out[c], hists[g], works[l], runs[l],
-                                     mine)
+            code, done = _case_start(
+                CaseIO(batch.params[c], batch.grids[g], batch.hists[g], batch.out[c]), run, work,
+                mine)
             if done:
-                status[c] = code
-                if count_bands:
-                    _count_case(mine, case_scales[c], edges, counts)
+                batch.status[c] = code
+                if counting.on:
+                    _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
                 case_of[l] = -1
                 continue
-        if _step_ready(params[c], runs[l]):
+        if _step_ready(batch.params[c], run):
             break
-        code = _case_end(params[c], runs[l], works[l], out[c])
-        if works[l, BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:
+        code = _case_end(batch.params[c], run, work, batch.out[c])
+        if work[BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:
             return -1 - next_case
-        status[c] = code
-        if count_bands:
-            _replay_bands(steps[l], int(works[l, BAND_CURSOR, C_KEPT]), params[c],
-                          runs[l, RS_MU_T], runs[l, RS_INV_FR2], out[c, O_T_INFLATION],
-                          band_grids, case_scales[c], mine)
-            _count_case(mine, case_scales[c], edges, counts)
+        batch.status[c] = code
+        if counting.on:
+            _replay_bands(cases.steps[l], int(work[BAND_CURSOR, C_KEPT]),
+                          Model(batch.params[c], run.mu_t, run.inv_fr2),
+                          batch.out[c, O_T_INFLATION], counting.grids, counting.case_scales[c],
+                          mine)
+            _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
         case_of[l] = -1
     if case_of[l] >= 0:
-        load_lane(lanes, l, params[case_of[l]], runs[l], works[l], True)
+        load_lane(lanes, l, batch.params[case_of[l]], run, work, True)
     else:
         lanes[LN_ATTENTION * LANES + l] = ATTEND_FINISH
     return next_case
 
 
 @njit(**JIT_OPTIONS)
-def integrate_cases(params, lo, hi, grids, hists, out, status, band_grids, case_scales, edges,
-                    counts, count_bands, steps_capacity):
-    """Integrate cases lo..hi-1 of ``params``, LANES at a time (:func:`lane_step`), each
-    lane taking the next case as soon as its own ends: the results into out[i] and
-    status[i]; the history of case i on grids[i] into hists[i] (grids and hists have a
-    row per case, or one row with no points for no history); with
-    ``count_bands``, the band values of every case (on ``band_grids``, see
-    :func:`integrate_on_grids`; case_scales[i] case i's, CS_*) added to the histograms
-    ``counts`` (B_*, int64[n_grid, n_edges + 2] each) over ``edges`` (E_*).
+def integrate_cases(batch, lo, hi, counting, steps_capacity):
+    """Integrate cases lo..hi-1 of the :class:`Batch`, LANES at a time (:func:`lane_step`),
+    each lane taking the next case as soon as its own ends: the results into
+    batch.out[i] and batch.status[i]; the history of case i on batch.grids[i] into
+    batch.hists[i] (grids and hists have a row per case, or one row with no points for
+    no history); with ``counting.on`` (:class:`BandCounts`), the band values of every
+    case (on counting.grids, see :func:`integrate_on_grids`; counting.case_scales[i] case
+    i's, CS_*) added to the histograms counting.counts (B_*, int64[n_grid, n_edges + 2]
+    each) over counting.edges (E_*).
 
     ``steps_capacity``: the steps that a lane's buffer holds at first (for the band
     values); a case that needs more doubles the buffers and is integrated again (with the
     same results).
     """
+    band_grids = counting.grids
     lanes = np.zeros(N_LANE_ROWS * LANES)
-    works = np.zeros((LANES, N_WORK, N_ROW))
-    runs = np.zeros((LANES, N_RUN))
-    case_of = np.full(LANES, -1, dtype=np.int64)
     values = (np.empty((LANES, band_grids[G_T_STAR].shape[0])),
               np.empty((LANES, band_grids[G_TIME].shape[0])),
               np.empty((LANES, band_grids[G_TIME_FACTORED].shape[0])),
               np.empty((LANES, band_grids[G_T_NORMALIZED].shape[0])))
-    steps = np.empty((LANES, max(steps_capacity, 1) if count_bands else 1, STEP_ROWS, N_STATE))
-    own_grids = grids.shape[0] > 1
+    steps = np.empty((LANES, max(steps_capacity, 1) if counting.on else 1, STEP_ROWS, N_STATE))
+    cases = LaneCases(np.full(LANES, -1, dtype=np.int64), np.zeros((LANES, N_WORK, N_ROW)),
+                      np.zeros(LANES, dtype=RUN_DTYPE), steps, values)
+    case_of = cases.case_of
     # A step on history grids is recorded lane by lane; the steps kept for the bands, for
     # every lane at once.
-    records = grids.shape[1] > 0
+    records = batch.grids.shape[1] > 0
     next_case = lo
     while True:
         n_active = 0
-        if count_bands:
-            lane_keep_steps(lanes, case_of, works, steps)
+        if counting.on:
+            lane_keep_steps(lanes, case_of, cases.works, cases.steps)
         for l in range(LANES):
             c = case_of[l]
             if c >= 0 and records and lanes[LN_OK * LANES + l] == LANE_ORDINARY:
-                _record_lane_step(lanes, l, c, c if own_grids else 0, params, runs, works, grids,
-                                  hists)
+                _record_lane_step(lanes, l, c, batch, cases)
             if c >= 0 and lanes[LN_ATTENTION * LANES + l] == ATTEND_NONE:
                 n_active += 1  # lane_advance took the step and the next one is ready
                 continue
             restart = False
             while True:
-                after = _attend_lane(lanes, l, restart, case_of, next_case, hi, params, grids,
-                                     hists, out, status, works, runs, steps, values, band_grids,
-                                     case_scales, edges, counts, count_bands)
+                after = _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting)
                 if after >= 0:
                     next_case = after
                     break
                 # The case's steps overflowed the buffers: double them and start it again.
                 next_case = -1 - after
+                steps = cases.steps
                 larger = np.empty((LANES, 2 * steps.shape[1], STEP_ROWS, N_STATE))
                 larger[:, :steps.shape[1]] = steps
-                steps = larger
+                cases = LaneCases(case_of, cases.works, cases.runs, larger, values)
                 restart = True
             if case_of[l] >= 0:
                 n_active += 1
         if n_active == 0:
             return
         lane_step(lanes)
-        if count_bands:
+        if counting.on:
             lane_quarter_forces(lanes)
         lane_advance(lanes)
 
@@ -2036,16 +2213,16 @@ def integrate_batch_bands(params, band_grids, case_scales, edges, out, status, c
     """
     n = params.shape[0]
     n_blocks = counts[B_T_STAR_FX].shape[0]
-    grids = np.empty((1, 0))
-    hists = np.empty((1, 0, N_HIST))
+    batch = Batch(params, np.empty((1, 0)), np.empty((1, 0, N_HIST)), out, status)
     for block in prange(n_blocks):
         lo, hi = _block_bounds(n, n_blocks, block)
         block_counts = (counts[B_T_STAR_FX][block], counts[B_TIME_FORCE][block],
                         counts[B_T_NORMALIZED_FX][block], counts[B_T_NORMALIZED_FORCE][block],
                         counts[B_TIME_FORCE_FACTORED][block],
                         counts[B_T_NORMALIZED_FORCE_FACTORED][block])
-        integrate_cases(params, lo, hi, grids, hists, out, status, band_grids, case_scales,
-                        edges, block_counts, True, steps_capacity)
+        integrate_cases(batch, lo, hi,
+                        BandCounts(True, band_grids, case_scales, edges, block_counts),
+                        steps_capacity)
 
 
 @njit(**JIT_OPTIONS)
@@ -2070,7 +2247,9 @@ def integrate_batch_history(params, grids, out, status, hist, n_blocks):
     no_counts = np.zeros((0, 2), dtype=np.int64)
     for block in prange(n_blocks):
         lo, hi = _block_bounds(n, n_blocks, block)
-        integrate_cases(params, lo, hi, grids, hist, out, status, no_grids,
-                        np.ones((1, N_CASE_SCALES)), (no_axis, no_axis, no_axis),
-                        (no_counts, no_counts, no_counts, no_counts, no_counts, no_counts),
-                        False, 0)
+        integrate_cases(Batch(params, grids, hist, out, status), lo, hi,
+                        BandCounts(False, no_grids, np.ones((1, N_CASE_SCALES)),
+                                   (no_axis, no_axis, no_axis),
+                                   (no_counts, no_counts, no_counts, no_counts, no_counts,
+                                    no_counts)),
+                        0)

@@ -180,9 +180,9 @@ def test_a_full_steps_buffer_is_reported_not_lost():
         values = np.empty(norm.size)
         out = np.empty(k.N_OUT)
         k.integrate_on_grids(p, no_axis, out, np.empty((0, k.N_HIST)), work,
-                             (no_axis, no_axis, no_axis, norm), np.ones(k.N_CASE_SCALES),
-                             (no_axis, no_axis, no_axis, values),
-                             np.empty((rows, k.STEP_ROWS, k.N_STATE)))
+                             k.CaseBands((no_axis, no_axis, no_axis, norm), np.ones(k.N_CASE_SCALES),
+                                         (no_axis, no_axis, no_axis, values),
+                                         np.empty((rows, k.STEP_ROWS, k.N_STATE))))
         return work[k.BAND_CURSOR, k.C_KEPT], values, out
 
     kept, values, out = run(4096)

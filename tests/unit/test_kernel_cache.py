@@ -51,7 +51,7 @@ def test_the_kernel_imports_nothing_of_the_package():
             imported.update(alias.name.split(".")[0] for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
             imported.add((node.module or ".").split(".")[0])
-    assert imported <= {"__future__", "math", "numpy", "numba"}, imported
+    assert imported <= {"__future__", "collections", "math", "numpy", "numba"}, imported
 
 
 def test_edited_kernel_source_reaches_cached_callers(tmp_path):

@@ -204,9 +204,9 @@ def test_band_values_are_the_model_on_the_dense_output_within_a_millionth_of_the
         out = np.empty(k.N_OUT)
         no_axis = np.empty(0)
         k.integrate_on_grids(params[i], no_axis, out, np.empty((0, k.N_HIST)), k.new_work(),
-                             (grid, no_axis, no_axis, no_axis), np.ones(k.N_CASE_SCALES),
-                             (values[i], no_axis, no_axis, no_axis),
-                             np.empty((1024, k.STEP_ROWS, k.N_STATE)))
+                             k.CaseBands((grid, no_axis, no_axis, no_axis), np.ones(k.N_CASE_SCALES),
+                                         (values[i], no_axis, no_axis, no_axis),
+                                         np.empty((1024, k.STEP_ROWS, k.N_STATE))))
         exact = history[i, :, FX]
         assert (np.isnan(values[i]) == np.isnan(exact)).all()
         # f_x jumps where the canopy is held: a point at t_i* itself may fall either side
