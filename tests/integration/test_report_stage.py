@@ -97,6 +97,18 @@ def test_design_load_is_envelope_json(report):
     assert text.index("## Design load") < text.index("## Inputs")
 
 
+def test_the_first_page_is_the_answer(report):
+    info, text = report
+    env = json.loads((info["dir"] / "envelope.json").read_text())
+    headings = re.findall(r"^## (.+)$", text, flags=re.M)
+    assert headings[0] == "The answer on one page"
+    page = _section(text, "The answer on one page")
+    assert f"**Design load {format_sig(env['design_load_N'])} N" in page
+    assert "figures/peak_force_distribution.png" in page
+    for item in ("**Evidence**", "**Cases outside the test data**", "**Handbook cross-check**"):
+        assert item in page
+
+
 def test_every_envelope_number_matches(report):
     info, text = report
     env = json.loads((info["dir"] / "envelope.json").read_text())
@@ -143,7 +155,8 @@ def test_optional_sections(report):
     calibration = json.loads((info["dir"].parent.parent / "metrics" / "calibration.json").read_text())
     section = _section(text, "The model against the paper's Table 1")
     # the disk-gap-band's fit under both C_D rules, and the paper's figures; no flattened dump
-    assert f"`c_r_over_c_d` = {format_sig(calibration['c_r_over_c_d'])}" in section
+    assert f"| calibrated | `c_r_over_c_d` | {format_sig(calibration['c_r_over_c_d'])} |" in section
+    assert re.search(r"`[a-z_]+` = [-0-9.]+[;,]", text) is None  # no key = value runs
     assert "fig4_dgb_inflation_time.png" in section
     assert "model_form_factor" not in text and "k_t_regimes" not in text and "data_domain" not in text
     assert "Sobol'" in _section(text, "Sensitivity")
@@ -309,5 +322,6 @@ def test_the_envelope_section_says_which_band_is_which(report, tmp_path):
     assert _run(info["dir"]) == 0
     section = _section((info["dir"] / "report.md").read_text(), "Force-history envelope")
     assert "with model form, against the design load" in section and FACTORED_BANDS_ABSENT not in section
-    assert "force_factored_N over time_s: within 0.40 % of the value" in section
+    assert "the force (with model form, against the design load) over time: within 0.40 % of the value" in section
+    assert "force_factored_N over" not in section and "over time_s" not in section  # words, not keys
     assert "up to 3 cases above" in section
