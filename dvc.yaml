@@ -47,7 +47,7 @@ stages:
       - calibration
     outs:
       - outputs/calibration/calibration.png
-    metrics:
+      # read by the stages after it, not compared across runs: a plain output (in git)
       - metrics/calibration.json:
           cache: false
 
@@ -79,7 +79,7 @@ stages:
       - compare
     outs:
       - outputs/compare
-    metrics:
+      # read by the stages after it, not compared across runs: plain outputs (in git)
       - metrics/comparison.json:
           cache: false
       - metrics/model_form.json:      # per-type evidence, both schemes' distributions
@@ -241,8 +241,12 @@ stages:
       outs:
         - outputs/${item}/envelope.parquet
         - outputs/${item}/sensitivity.csv
-      metrics:
+        # every statistic (some 500 numbers), read by record and report: a plain output (in git)
         - outputs/${item}/envelope.json:
+            cache: false
+      metrics:
+        # what runs are compared by (dvc metrics diff, dvc exp show): design loads, percentiles
+        - outputs/${item}/metrics.json:
             cache: false
       plots:
         - outputs/${item}/convergence.csv:
@@ -317,12 +321,13 @@ stages:
         - pipeline/recording
         - pipeline/stats
       outs:
-        # An .rrd is never byte-identical between runs (Rerun's row ids carry the time),
-        # so its hash would change dvc.lock at every run: DVC tracks recording.json, a
-        # function of the inputs, and the stage writes outputs/${item}/${item}.rrd
-        # (git-ignored) beside it. After `dvc checkout` of another state, write the .rrd
-        # of that state with `dvc repro -f record@${item}`.
+        # recording.json describes the recording by its inputs. The .rrd is in DVC's cache
+        # too, so that `dvc checkout`, `dvc exp apply` and `dvc exp run --temp` bring the
+        # recording of the outputs beside it, never an older one. Its bytes differ between
+        # runs (Rerun's row ids carry the time): its hash in dvc.lock is the one line a
+        # clean clone's `dvc repro` does not reproduce.
         - outputs/${item}/recording.json
+        - outputs/${item}/${item}.rrd
 
   report:
     foreach: ${experiments}

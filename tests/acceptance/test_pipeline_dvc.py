@@ -11,9 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,60 +19,15 @@ import pandas as pd
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
-BIN = Path(sys.executable).parent
-NAME = "small"
+from tests.acceptance.conftest import BIN, N_CASES, NAME, run_dvc as _dvc, run_git
 
 pytestmark = pytest.mark.slow
 
 
-def _dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}",
-           "DVC_NO_ANALYTICS": "1"}
-    dvc = shutil.which("dvc", path=env["PATH"]) or str(BIN / "dvc")
-    proc = subprocess.run([dvc, *args], cwd=repo, env=env, capture_output=True, text=True)
-    if check and proc.returncode != 0:
-        raise AssertionError(f"dvc {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
-    return proc
-
-
-def _git(repo: Path, *args: str) -> None:
-    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=repo,
-                   check=True, capture_output=True)
-
-
-@pytest.fixture(scope="module")
-def repo(tmp_path_factory) -> Path:
-    """A copy of the tracked files, with a small experiment as the only one."""
-    dst = tmp_path_factory.mktemp("repo")
-    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
-                           cwd=ROOT, check=True, capture_output=True).stdout.decode().split("\0")
-    for name in filter(None, files):
-        src = ROOT / name
-        if not src.is_file() or name.startswith(("outputs/", "metrics/", "data/processed/")) \
-                or name == "dvc.lock":
-            continue
-        target = dst / name
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(src, target)
-    experiment = yaml.safe_load((dst / "experiments" / "default.yaml").read_text())
-    experiment["name"] = NAME
-    experiment["sampling"]["n"] = 2048
-    (dst / "experiments" / f"{NAME}.yaml").write_text(yaml.safe_dump(experiment, sort_keys=False))
-    params = yaml.safe_load((dst / "params.yaml").read_text())
-    params["experiments"] = [NAME]
-    params["simulate"].update(chunk_size=500, band_points=61, band_points_normalized=41)
-    params["sobol"]["n_base"] = 128
-    params["calibration"]["n_bootstrap"] = 200
-    (dst / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    dvc_yaml = (dst / "dvc.yaml").read_text().replace("experiments/default.yaml", f"experiments/{NAME}.yaml")
-    dvc_yaml = dvc_yaml.replace("outputs/sobol/default.json", f"outputs/sobol/{NAME}.json")
-    (dst / "dvc.yaml").write_text(dvc_yaml)
-    _git(dst, "init", "-q")
-    _git(dst, "add", "-A")
-    _git(dst, "commit", "-qm", "copy")
-    _dvc(dst, "repro")
-    return dst
+@pytest.fixture
+def repo(published) -> Path:
+    """The published copy (tests/acceptance/conftest.py): each test leaves it as it found it."""
+    return published
 
 
 def test_every_output_exists_and_agrees(repo):
@@ -85,7 +38,7 @@ def test_every_output_exists_and_agrees(repo):
         assert (repo / path).exists(), path
     cases = pd.read_parquet(out / "cases.parquet")
     results = pd.read_parquet(out / "results")
-    assert len(cases) == len(results) == 2048
+    assert len(cases) == len(results) == N_CASES
     assert (np.sort(results["case_id"].to_numpy()) == cases["case_id"].to_numpy()).all()
 
     envelope = json.loads((out / "envelope.json").read_text())
@@ -201,43 +154,28 @@ def test_interrupted_simulation_resumes_through_dvc_to_the_same_results(repo):
     _dvc(repo, "repro")
     after = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
     pd.testing.assert_frame_equal(after, before, check_exact=True)
-    assert len(list((out / "results").glob("part-*.parquet"))) == 2048 // 25 + 1
+    assert len(list((out / "results").glob("part-*.parquet"))) == N_CASES // 25 + 1
     assert not list(out.rglob(".*.tmp")), "a killed write's temporary outlived the resumed run"
     assert "up to date" in _dvc(repo, "status").stdout
 
 
-def _git_out(repo: Path, *args: str) -> str:
-    return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=repo,
-                          check=True, capture_output=True, text=True).stdout
+def _lock_without_recordings(text: str) -> dict:
+    """dvc.lock with the hash and size of each .rrd taken out: a recording's bytes carry
+    the time it was written (dvc.yaml, stage record); every other output is deterministic."""
+    lock = yaml.safe_load(text)
+    for stage in lock["stages"].values():
+        for out in stage.get("outs", []):
+            if out["path"].endswith(".rrd"):
+                out.pop("md5", None), out.pop("size", None)
+    return lock
 
 
-def test_a_clean_clone_reproduces_the_committed_lock(repo, tmp_path):
+def test_a_clean_clone_reproduces_the_committed_lock(clean_clone):
     """What a new user does: clone, dvc repro (nothing in the cache), then git status."""
-    _dvc(repo, "repro")
-    _git(repo, "add", "-A")
-    _git(repo, "commit", "-qm", "lock and metrics")
-    clone = tmp_path / "clone"
-    subprocess.run(["git", "clone", "-q", str(repo), str(clone)], check=True, capture_output=True)
-    _dvc(clone, "repro")
-    status = _git_out(clone, "status", "--porcelain")
-    assert status == "", f"dvc repro changed tracked files:\n{status}{_git_out(clone, 'diff')}"
-    assert "up to date" in _dvc(clone, "status").stdout
-    assert (clone / "outputs" / NAME / f"{NAME}.rrd").exists()
-
-
-def test_an_experiment_then_restoring_the_baseline(repo):
-    """dvc exp run -S ..., then back: git checkout of the tracked files and dvc checkout."""
-    _dvc(repo, "repro")
-    _git(repo, "add", "-A")
-    _git(repo, "commit", "-qm", "baseline", "--allow-empty")
-    out = repo / "outputs" / NAME
-    before = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
-    _dvc(repo, "exp", "run", "-S", f"experiments/{NAME}.yaml:deployment.altitude_m.mean=45000")
-    changed = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
-    assert not changed["peak_force_N"].equals(before["peak_force_N"])
-    subprocess.run(["git", "checkout", "--", "experiments", "dvc.lock", "outputs", "metrics"], cwd=repo,
-                   check=True, capture_output=True)
-    _dvc(repo, "checkout")
-    after = pd.read_parquet(out / "results").sort_values("case_id").reset_index(drop=True)
-    pd.testing.assert_frame_equal(after, before, check_exact=True)
-    assert "up to date" in _dvc(repo, "status").stdout
+    changed = [line for line in clean_clone.status.splitlines() if line.strip()]
+    assert changed in ([], [" M dvc.lock"]), f"dvc repro changed tracked files:\n{clean_clone.status}"
+    committed = run_git(clean_clone.path, "show", "HEAD:dvc.lock")
+    now = (clean_clone.path / "dvc.lock").read_text()
+    assert _lock_without_recordings(now) == _lock_without_recordings(committed), clean_clone.lock_diff
+    assert "up to date" in clean_clone.dvc_status
+    assert (clean_clone.path / "outputs" / NAME / f"{NAME}.rrd").exists()

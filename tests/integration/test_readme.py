@@ -22,13 +22,19 @@ def _example() -> str:
 
 
 def test_quickstart_is_two_commands_and_ci_runs_the_test_one():
-    block = re.search(r"## Quickstart\s+```\n(.*?)```", README, re.S).group(1)
+    block = re.search(r"## Quickstart\s+```sh\n(.*?)```", README, re.S).group(1)
     commands = [line for line in block.splitlines() if line.strip()]
     assert len(commands) == 2
-    assert "pip install" in commands[0] and commands[0].endswith("dvc repro")
+    assert "pip install" in commands[0] and commands[0].endswith(" && dvc repro")
     assert "pytest" in commands[1]
     ci = (ROOT / ".ci" / "run").read_text()
     assert commands[1] in ci
+    # CI installs as the first line does, command for command (its `dvc repro` is the
+    # acceptance tier's, in a clean clone: tests/acceptance/conftest.py)
+    install = commands[0].removesuffix(" && dvc repro")
+    ci_lines = [line.strip() for line in ci.splitlines()]
+    for step in install.split(" && "):
+        assert any(line.startswith(step) for line in ci_lines), f".ci/run does not run `{step}`"
     # Both install the dependency set the committed dvc.lock was made with.
     assert "-c constraints.txt" in commands[0] and "-c constraints.txt" in ci
     pinned = [line for line in (ROOT / "constraints.txt").read_text().splitlines()
