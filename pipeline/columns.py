@@ -121,6 +121,7 @@ MEANINGS: dict[str, str] = {
     # validation.parquet
     "scheme": "model-form scheme of the prediction: reconstruction or residual_factor",
     "prediction": "predicted, or why there is none",
+    "repeats_calibrating": "the calibrating rows the test repeats (not independent evidence); empty if none",
     "nominal_N": "the model's nominal peak force at the test's conditions",
     "nominal_time_s": "the model's nominal inflation time",
     "nominal_status": "status of the nominal case",
