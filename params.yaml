@@ -58,7 +58,8 @@ calibration:
   froude: 100.0
   x0: 4.285714285714286
   r0: 0.25
-  bounds: [0.56, 2.5]           # C_R/C_D search range (the canopy stays open above ~0.538)
+  bounds: [0.56, 2.5]           # C_R/C_D search range: open above 1/(2 cos theta) = 0.538 (Eq. 9 at
+                                # steady state, x0 1.5/0.35); at 0.56 every Table 1 DGB point opens by t* 1e4
   level: 0.95
   profile_method: f             # f (F-based) or lr (likelihood ratio)
   n_bootstrap: 2000
@@ -71,7 +72,7 @@ compare:
   missing_k_p: 0.09             # extended-skirt rows: k_p of the same-size sea-level DGB drops (rows 9-10); null: skip
   missing_mach: 0.0
   subsonic_mach: 0.0
-  k_sigma: 2.0                  # model-form factor exp(|mean| + k_sigma std)
+  k_sigma: 2.0                  # symmetric band factor exp(|mean| + k_sigma std) (comparison.json symmetric_band_factor)
   k_t_split: 10.0
   basis_type: disk_gap_band
   k_p_min: 0.05

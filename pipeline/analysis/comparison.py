@@ -87,9 +87,9 @@ class CompareSettings:
     missing_mach : Mach number for rows without one [-]; None to leave their
         ``mach_c_d`` prediction out.
     subsonic_mach : Mach number of the subsonic C_D of each type [-].
-    k_sigma : the multiple of the residual standard deviation in the model-form factor.
+    k_sigma : the multiple of the residual standard deviation in the symmetric band factor.
     k_t_split : k_t dividing the low- and high-k_t force factors [-].
-    basis_type : parachute type whose residuals set the model-form factor.
+    basis_type : parachute type whose residuals set the symmetric band factor.
     k_p_min, k_p_max, n_k_p : the Fig. 4/5 curve's k_p range and size [-].
     k_t_min, k_t_max, n_k_t : the Fig. 6 curves' k_t range and size [-].
     fig6_machs : Mach numbers of the Fig. 6 curves [-] (C_D from the ``fig6_type`` table).
@@ -101,26 +101,28 @@ class CompareSettings:
     reconstruction_bounds : search range of a test's reconstructed C_R / C_D [-]; the
         canopy stays open only above C_R / C_D ~ 0.538 (Eq. 9 at steady state).
     price_of_evidence_max_tests : the largest number of tests of ``price_of_evidence``.
+
+    No defaults: params.yaml is the one home of every value (a missing key is refused).
     """
 
-    missing_k_p: float | None = 0.09
-    missing_mach: float | None = 0.0
-    subsonic_mach: float = 0.0
-    k_sigma: float = 2.0
-    k_t_split: float = 10.0
-    basis_type: str = "disk_gap_band"
-    k_p_min: float = 0.05
-    k_p_max: float = 600.0
-    n_k_p: int = 81
-    k_t_min: float = 0.3
-    k_t_max: float = 2.0e5
-    n_k_t: int = 81
-    fig6_machs: tuple[float, ...] = (0.0, 1.5, 2.0, 3.0)
-    fig6_type: str = "disk_gap_band"
-    fig6_k_p_over_k_t: float | None = None
-    min_force_tests: int = 3
-    reconstruction_bounds: tuple[float, float] = (0.545, 5.0)
-    price_of_evidence_max_tests: int = 30
+    missing_k_p: float | None
+    missing_mach: float | None
+    subsonic_mach: float
+    k_sigma: float
+    k_t_split: float
+    basis_type: str
+    k_p_min: float
+    k_p_max: float
+    n_k_p: int
+    k_t_min: float
+    k_t_max: float
+    n_k_t: int
+    fig6_machs: tuple[float, ...]
+    fig6_type: str
+    fig6_k_p_over_k_t: float | None
+    min_force_tests: int
+    reconstruction_bounds: tuple[float, float]
+    price_of_evidence_max_tests: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> CompareSettings:
@@ -190,7 +192,7 @@ def run_model_rows(cases: pd.DataFrame, runnable: np.ndarray) -> pd.DataFrame:
 def predict_table(
     table: pd.DataFrame,
     calibration: Calibration,
-    settings: CompareSettings = CompareSettings(),
+    settings: CompareSettings,
 ) -> pd.DataFrame:
     """The model at every row of the test-data table, with both C_D choices.
 
@@ -257,7 +259,7 @@ def predict_table(
     out["k_p_used"] = k_p_used
     out["mach_used"] = mach_used
     out["k_c"] = k_c_over_k_p * k_p_used
-    out["c_r_over_c_d"] = calibration.c_r_over_c_d_lsq
+    out["c_r_over_c_d"] = calibration.lsq.c_r_over_c_d
     for choice in ALL_CHOICES:
         out[f"c_r_over_c_d_{choice}"] = ratio[choice]
     out["c_r_over_c_d_basis_own_type"] = [fit.basis for fit in own]
@@ -391,8 +393,8 @@ def residual_statistics(predictions: pd.DataFrame, basis_type: str = "disk_gap_b
     return out
 
 
-def model_form_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: int = 0) -> float:
-    """Multiplicative model-form uncertainty factor F = exp(|mean| + k_sigma std).
+def symmetric_band_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: int = 0) -> float:
+    """The symmetric band factor F = exp(|mean| + k_sigma std) of the residuals.
 
     With residuals r = log(predicted / measured) ~ N(mu, sigma^2), the band
     [prediction / F, prediction F] holds the measurement with probability at least
@@ -420,13 +422,17 @@ def model_form_factor(log_ratios: np.ndarray, k_sigma: float = 2.0, n_failures: 
     return float(math.exp(abs(s["mean_log_ratio"]) + k_sigma * s["std_log_ratio"]))
 
 
-def model_form_factors(
+def symmetric_band_factors(
     predictions: pd.DataFrame,
     basis_type: str = "disk_gap_band",
     k_sigma: float = 2.0,
     k_t_split: float = 10.0,
 ) -> dict[str, float]:
-    """:func:`model_form_factor` of the ``basis_type`` rows, for t_i* and f_x0.
+    """:func:`symmetric_band_factor` of the ``basis_type`` rows, for t_i* and f_x0.
+
+    A band of the compare stage (``comparison.json`` ``symmetric_band_factor``): not the
+    per-case force factor of the Monte Carlo (the results' ``model_form_factor``, drawn
+    from each type's evidence in ``model_form.json``).
 
     ``t_inflation`` uses the subsonic C_D (the paper's Figs. 4-5) and ``fx_max`` C_D(Mach)
     (Fig. 6, the Monte Carlo's rule), each with the C_R / C_D fitted under that rule; the
@@ -443,7 +449,7 @@ def model_form_factors(
     out: dict[str, float] = {"k_sigma": float(k_sigma)}
 
     def factor(quantity: str, choice: str, rows: np.ndarray | slice = slice(None)) -> float:
-        return model_form_factor(basis[f"log_ratio_{quantity}_{choice}"].to_numpy(float)[rows], k_sigma,
+        return symmetric_band_factor(basis[f"log_ratio_{quantity}_{choice}"].to_numpy(float)[rows], k_sigma,
                                  int(failed(basis, quantity, choice)[rows].sum()))
 
     out["t_inflation"] = factor("t_inflation", "subsonic_c_d")

@@ -46,10 +46,14 @@ Mach-dependent columns of its cases are then set from the test's own Mach number
 temperature, pressure) are NaN in its cases.
 
 The metrics: ``n`` (tests), ``mean_log_ratio`` and ``std_log_ratio`` of ln(nominal /
-measured) of the force (std null for n < 2), and per scheme and quantity (force, time)
-the coverage (measured below the predicted P99.865: count and fraction of the tests
-predicted) and the width (P99.865 over measured: median, min, max), the tests that exceed
-their P99.865, the tests with no prediction, and the settings. No validate row gives n = 0.
+measured) of the force (std null for n < 2) with ``n_failures`` and ``nominal_failures``:
+a test with a measurement whose nominal case ran and did not inflate is a failure of the
+model, counted and named, never dropped (the same of the time in ``time_log_ratio``); and
+per scheme and quantity (force, time) the coverage (measured below the predicted P99.865:
+count and fraction of the tests predicted; a test whose Monte Carlo gives no finite
+P99.865 counts as not covered and is listed in ``failed``) and the width (P99.865 over
+measured: median, min, max, of the finite ones), the tests that exceed their P99.865, the
+tests with no prediction, and the settings. No validate row gives n = 0.
 """
 
 from __future__ import annotations
@@ -67,6 +71,7 @@ import pandas as pd
 from pipeline import io
 from pipeline.analysis.calibration import read_table
 from pipeline.analysis.validation_outputs import (
+    NOT_RUN,
     PREDICTED,
     QUANTITIES,
     VALIDATION_UNITS,
@@ -83,12 +88,12 @@ from pipeline.experiments.loading import read_yaml
 from pipeline.experiments.model_form import SCHEMES, read_model_form
 from pipeline.experiments.schema import Experiment
 from pipeline.experiments.validation import validate_experiment
-from pipeline.model.inputs import MODES, PAPER_B_R, PAPER_B_X, PAPER_R0
+from pipeline.model.inputs import PAPER_B_R, PAPER_B_X, PAPER_R0
 from pipeline.montecarlo.evaluate import simulate_cases
-from pipeline.montecarlo.simulate import SimulationSettings
+from pipeline.montecarlo.simulate import SimulationSettings, simulation_settings
 from pipeline.params import load_params, settings_from_params
 from pipeline.physics.atmosphere import atmosphere
-from pipeline.physics.conditions import case_drag_coefficient, froude_number
+from pipeline.physics.conditions import case_drag_coefficient, froude_number, line_ratio
 from pipeline.stats import split_by_status, summarize
 
 #: The percentiles of the Monte Carlo at each test [%].
@@ -116,11 +121,13 @@ class ValidationSettings:
         and numerics the Monte Carlo at each test takes.
     n : cases of the Monte Carlo at each test and scheme.
     seed : its seed (the same for every test).
+
+    No defaults: params.yaml is their one home (a missing key is refused).
     """
 
-    base_experiment: str = "default"
-    n: int = 2048
-    seed: int = 0
+    base_experiment: str
+    n: int
+    seed: int
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], origin: str = "params") -> ValidationSettings:
@@ -133,26 +140,6 @@ class ValidationSettings:
         if settings.seed < 0:
             raise InputError(f"{origin}: validation.seed: expected an integer >= 0, got {settings.seed}")
         return settings
-
-
-@dataclasses.dataclass(frozen=True)
-class ModelRun:
-    """The model's mode and held phase, the Monte Carlo's own (params.yaml ``simulate``)."""
-
-    mode: str
-    post_inflation: float
-
-    @classmethod
-    def from_params(cls, params_path: str | os.PathLike) -> ModelRun:
-        """``simulate.mode`` and ``simulate.post_inflation`` of the params file, checked."""
-        simulate = settings_from_params(SimulationSettings, load_params(params_path, "simulate"), "simulate",
-                                        str(params_path))
-        if simulate.mode not in MODES:
-            raise InputError(f"{params_path}: simulate.mode: expected one of {', '.join(MODES)}, got {simulate.mode!r}")
-        if not (simulate.post_inflation >= 0.0 and math.isfinite(simulate.post_inflation)):
-            raise InputError(f"{params_path}: simulate.post_inflation: expected a number >= 0, "
-                             f"got {simulate.post_inflation!r}")
-        return cls(simulate.mode, float(simulate.post_inflation))
 
 
 def _measured(record: Mapping[str, Any], column: str) -> float:
@@ -345,7 +332,7 @@ def nominal_case(test: Mapping[str, Any], experiment: Experiment) -> pd.DataFram
         "c_d": c_d, "c_r": coefficients["c_r_over_c_d"] * c_d,
         "b_x": coefficients["b_x"], "b_r": coefficients["b_r"],
         "froude": float(froude_number(float(test["velocity_m_s"]), rp)),
-        "x0": (line_length + 0.5 * d0) / rp, "r0": coefficients["r0"], "gamma0": 0.0,
+        "x0": float(line_ratio(line_length, d0, rp)), "r0": coefficients["r0"], "gamma0": 0.0,
         **{key: float(value) for key, value in experiment.numerics.items()},
         "rp_m": rp, "sp_m2": float(test["sp_m2"]), "velocity_m_s": float(test["velocity_m_s"]),
         "dynamic_pressure_Pa": float(test["dynamic_pressure_Pa"]),
@@ -353,7 +340,7 @@ def nominal_case(test: Mapping[str, Any], experiment: Experiment) -> pd.DataFram
     return pd.DataFrame([row])
 
 
-def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: ModelRun) -> dict[str, Any]:
+def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: SimulationSettings) -> dict[str, Any]:
     """The nominal prediction of one test [N, s]; NaN where the model does not inflate."""
     nominal = simulate_cases(nominal_case(test, experiment), mode=run.mode, post_inflation=run.post_inflation)
     status = str(nominal["status"].iloc[0])
@@ -363,7 +350,7 @@ def predict_nominal(test: Mapping[str, Any], experiment: Experiment, run: ModelR
             "nominal_status": status}
 
 
-def predict_monte_carlo(test: Mapping[str, Any], experiment: Experiment, run: ModelRun) -> dict[str, Any]:
+def predict_monte_carlo(test: Mapping[str, Any], experiment: Experiment, run: SimulationSettings) -> dict[str, Any]:
     """The P50 and P99.865 of one test's Monte Carlo [N] and the P0.135, P50 and P99.865
     of its inflation time [s], over the inflated cases."""
     results = simulate_cases(cases_at(experiment, test), mode=run.mode, post_inflation=run.post_inflation)
@@ -401,13 +388,13 @@ def evidence_reason(document: Mapping[str, Any], path: str | os.PathLike, kind: 
 
 
 def predict_test(test: Mapping[str, Any], base_path: Path, base: Mapping[str, Any], settings: ValidationSettings,
-                 paths: Mapping[str, str | os.PathLike], document: Mapping[str, Any], run: ModelRun
+                 paths: Mapping[str, str | os.PathLike], document: Mapping[str, Any], run: SimulationSettings
                  ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """One test's rows, one per scheme (its nominal prediction on each), and the model
     forms used (scheme -> the experiment record's ``model_form``)."""
     kind = str(test["parachute_type"])
     reason = evidence_reason(document, paths["model_form"], kind)
-    nominal = {"nominal_N": math.nan, "nominal_time_s": math.nan, "nominal_status": "not run: " + str(reason)}
+    nominal = {"nominal_N": math.nan, "nominal_time_s": math.nan, "nominal_status": f"{NOT_RUN}: {reason}"}
     experiments: dict[str, Experiment] = {}
     if kind in (document.get("types") or {}):
         # the residual factor's experiment holds the type's own C_R / C_D and the base's coefficients
@@ -445,7 +432,8 @@ def run_validation(
     comparison_path : ``metrics/comparison.json`` (the calibrating tests' ranges).
     model_form_path : ``metrics/model_form.json`` (each type's evidence and schemes).
     params_path : params.yaml: ``validation`` (:class:`ValidationSettings`) and
-        ``simulate`` (the model's mode and held phase, :class:`ModelRun`).
+        ``simulate`` (the model's mode and held phase: the Monte Carlo's own,
+        :func:`pipeline.montecarlo.simulate.simulation_settings`).
     experiments_dir : the folder of the experiment files (the base experiment's).
     out_dir : the output folder.
     metrics_path : the metrics JSON.
@@ -456,7 +444,7 @@ def run_validation(
     """
     origin = str(params_path)
     settings = ValidationSettings.from_params(load_params(params_path, "validation"), origin)
-    run = ModelRun.from_params(params_path)
+    run = simulation_settings(params_path)
     base_path, base = read_base(experiments_dir, settings.base_experiment, origin)
     document = read_model_form(model_form_path, "the validate stage: each test's model form")
     ingested = read_table(table_path)
