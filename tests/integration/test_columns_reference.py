@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from pipeline import columns, io
 from pipeline.cli import main
@@ -54,9 +55,11 @@ def run(tmp_path_factory):
                  "--n", "2048", "--calibration", str(out / "none.json"),
                  "--model-form", str(MODEL_FORM_FIXTURE)]) == 0
     pq.write_table(pq.read_table(out / "cases.parquet").slice(0, 64), out / "cases.parquet")
+    settings = yaml.safe_load((ROOT / "params.yaml").read_text())  # every required setting, made small
+    settings["simulate"].update(chunk_size=64, band_points=11, band_points_normalized=11, band_bins=50,
+                                n_highest=1, n_random=1, history_points=11)
     params = out / "params.yaml"
-    params.write_text("simulate:\n  chunk_size: 64\n  band_points: 11\n  band_points_normalized: 11\n"
-                      "  band_bins: 50\n  n_highest: 1\n  n_random: 1\n  history_points: 11\n")
+    params.write_text(yaml.safe_dump(settings, sort_keys=False))
     assert main(["simulate", "--out", str(out), "--params", str(params)]) == 0
     return out
 
