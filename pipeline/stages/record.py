@@ -16,7 +16,8 @@ highest-load force and r_c histories; the highest-load case's cone-sphere canopy
 along its history; a Markdown summary (design load, envelope); a default blueprint.
 Open it with `rerun DIR/<name>.rrd`. The file differs from run to run (Rerun row ids carry
 the time): nothing may depend on it. Then DIR/recording.json: the recording described by
-its inputs (their SHA-256, the entities logged), the same at every run, which DVC tracks.
+its inputs (their SHA-256, the entities logged), the same at every run. DVC caches both,
+so that a checkout brings the recording of the outputs beside it.
 The results' plan must match DIR/cases.parquet (else: rerun simulate).
 """
 
