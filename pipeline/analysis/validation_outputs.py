@@ -100,17 +100,26 @@ def _finite(values: np.ndarray) -> np.ndarray:
     return values[np.isfinite(values)]
 
 
+def independent(rows: pd.DataFrame) -> np.ndarray:
+    """Which rows are independent evidence: those that repeat no calibrating test (the
+    column ``repeats_calibrating`` empty; a table without it: every row)."""
+    if "repeats_calibrating" not in rows:
+        return np.ones(len(rows), dtype=bool)
+    return (rows["repeats_calibrating"].astype(str) == "").to_numpy()
+
+
 def scheme_metrics(table: pd.DataFrame, scheme: str) -> dict[str, Any]:
     """Coverage and width of one scheme, per quantity, over the tests it predicts that
     measured the quantity (:data:`COVERAGE_RULE`: a failed prediction is not covered);
-    the tests with no prediction counted apart."""
+    the tests with no prediction counted apart. A test that repeats a calibrating one is
+    predicted and shown but left out of coverage and width: it is not out of sample."""
     rows = table[table["scheme"] == scheme]
     predicted = rows["prediction"] == PREDICTED
     out: dict[str, Any] = {"n_tests": int(len(rows)), "n_predicted": int(predicted.sum()),
                            "no_prediction": [f"{s} row {int(r)}: {p}" for s, r, p, ok in
                                              zip(rows["source"], rows["row"], rows["prediction"], predicted) if not ok]}
     for quantity, (measured, _, _) in QUANTITIES.items():
-        with_value = predicted & np.isfinite(rows[measured].to_numpy(float))
+        with_value = predicted & np.isfinite(rows[measured].to_numpy(float)) & independent(rows)
         below = rows.loc[with_value, "below_p99_865" if quantity == "force" else "time_below_p99_865"].to_numpy(bool)
         width = _finite(rows.loc[with_value, f"width_{quantity}"].to_numpy(float))
         upper = rows.loc[with_value, "p99_865_N" if quantity == "force" else "p99_865_time_s"].to_numpy(float)
@@ -142,22 +151,24 @@ def validation_metrics(table: pd.DataFrame, settings_record: Mapping[str, Any]) 
     coverage and width (:func:`scheme_metrics`), the same per parachute type (``by_type``),
     and the settings. The top-level
     ``fraction_below_p99_865`` is the default scheme's (reconstruction) force coverage."""
-    first = table[table["scheme"] == SCHEMES[0]] if len(table) else table
-    n = int(len(first))
-    failures = {quantity: nominal_failures(first, quantity) if n else [] for quantity in QUANTITIES}
-    statistics = log_ratio_statistics(first["log_ratio_nominal"].to_numpy(float) if n else np.array([]),
+    shown = table[table["scheme"] == SCHEMES[0]] if len(table) else table
+    n = int(len(shown))
+    first = shown[independent(shown)]  # the statistics: out of sample only
+    failures = {quantity: nominal_failures(first, quantity) if len(first) else [] for quantity in QUANTITIES}
+    statistics = log_ratio_statistics(first["log_ratio_nominal"].to_numpy(float) if len(first) else np.array([]),
                                       len(failures["force"]))
-    time_statistics = log_ratio_statistics(first["log_ratio_nominal_time"].to_numpy(float) if n else np.array([]),
-                                           len(failures["time"]))
+    time_statistics = log_ratio_statistics(first["log_ratio_nominal_time"].to_numpy(float) if len(first)
+                                           else np.array([]), len(failures["time"]))
     schemes = {scheme: scheme_metrics(table, scheme) for scheme in SCHEMES}
     default = schemes[SCHEMES[0]]["force"]["coverage"]
-    repeats = first["repeats_calibrating"].astype(str) if "repeats_calibrating" in first else pd.Series([], dtype=str)
+    repeats = shown["repeats_calibrating"].astype(str) if "repeats_calibrating" in shown else pd.Series([], dtype=str)
     return {
         "n": n,
-        # a held-out test that repeats a calibrating one is shown, not counted as evidence
-        "n_independent": int((repeats == "").sum()) if len(repeats) else n,
+        # a held-out test that repeats a calibrating one is shown, not counted as evidence:
+        # every statistic below is over the independent tests alone
+        "n_independent": int(len(first)),
         "repeats_calibrating": [f"{s} row {int(r)}: {rep}" for s, r, rep in
-                                zip(first["source"], first["row"], repeats) if rep] if len(repeats) else [],
+                                zip(shown["source"], shown["row"], repeats) if rep] if len(repeats) else [],
         "n_log_ratio": statistics["n"],
         "mean_log_ratio": statistics["mean_log_ratio"],
         "std_log_ratio": statistics["std_log_ratio"],
