@@ -78,12 +78,10 @@ def main() -> None:
     parser.add_argument("--chunk-size", type=int, default=None)
     parser.add_argument("--kernel-repeats", type=int, default=1)
     args = parser.parse_args()
-    from pipeline.montecarlo.simulate import SimulationSettings
-    from pipeline.params import load_params
+    from pipeline.montecarlo.simulate import simulation_settings
 
-    simulate_params = load_params(args.params, "simulate")
-    mode = simulate_params.get("mode", SimulationSettings.mode)
-    post_inflation = float(simulate_params.get("post_inflation", SimulationSettings.post_inflation))
+    settings = simulation_settings(args.params)  # the simulate stage's own reading of params.yaml
+    mode, post_inflation = settings.mode, float(settings.post_inflation)
 
     # Not timed: a small run first, so that the timed stages load numba's cache rather
     # than compile (a changed kernel compiles for several seconds).
