@@ -45,10 +45,11 @@ def case_command(options: Mapping[str, Any]) -> str:
 
 
 def _si(value: float, unit: str) -> str:
-    """A force with its kilo prefix where it is large (4 significant figures)."""
+    """A force in its SI unit (to the unit), with the kilo-prefixed value beside it where it
+    is large: the number an engineer compares is in newtons."""
     if value != value:  # NaN
         return "n/a"
-    return f"{value / 1e3:.4g} k{unit}" if abs(value) >= 1e4 else f"{value:.4g} {unit}"
+    return f"{value:.0f} {unit} ({value / 1e3:.4g} k{unit})" if abs(value) >= 1e4 else f"{value:.4g} {unit}"
 
 
 def opening_text(result: OpeningLoad, options: Mapping[str, Any]) -> str:

@@ -175,26 +175,33 @@ def test_coverage_and_width_agree_with_the_table(shipped):
     assert (table["p50_N"] <= table["p99_865_N"]).all()
     assert (table["p0_135_time_s"] <= table["p50_time_s"]).all() and (table["p50_time_s"] <= table["p99_865_time_s"]).all()
     assert (table["below_p99_865"] == (table["peak_force_N"] < table["p99_865_N"])).all()
+    # a held-out test that repeats a calibrating one is shown in the table, counted nowhere
+    counted = table[table["repeats_calibrating"] == ""]
+    assert metrics["n_independent"] == len(counted) // len(SCHEMES) < metrics["n"]
     for scheme in SCHEMES:
-        rows = table[table["scheme"] == scheme]
+        rows = counted[counted["scheme"] == scheme]
         entry = metrics["schemes"][scheme]
         for quantity, measured, upper in (("force", "peak_force_N", "p99_865_N"),
                                           ("time", "inflation_time_s", "p99_865_time_s")):
             given = rows[np.isfinite(rows[measured])]
             below = int((given[measured] < given[upper]).sum())
             assert entry[quantity]["n"] == len(given) and entry[quantity]["coverage"]["n_below_p99_865"] == below
+            if not len(given):  # no independent test measured it: no figure, never a zero
+                assert entry[quantity]["coverage"]["fraction_below_p99_865"] is None
+                assert entry[quantity]["width"]["median"] is None
+                continue
             assert entry[quantity]["coverage"]["fraction_below_p99_865"] == pytest.approx(below / len(given))
             assert entry[quantity]["width"]["median"] == pytest.approx(float(np.median(given[upper] / given[measured])))
     # each type's own tests, counted from the table
     assert set(metrics["by_type"]) == set(table["parachute_type"])
     for kind, block in metrics["by_type"].items():
         for scheme in SCHEMES:
-            rows = table[(table["scheme"] == scheme) & (table["parachute_type"] == kind)]
+            rows = counted[(counted["scheme"] == scheme) & (counted["parachute_type"] == kind)]
             given = rows[np.isfinite(rows["peak_force_N"])]
             force = block["schemes"][scheme]["force"]
             assert force["n"] == len(given)
             assert force["coverage"]["n_below_p99_865"] == int((given["peak_force_N"] < given["p99_865_N"]).sum())
-    first = table[table["scheme"] == SCHEMES[0]]
+    first = counted[counted["scheme"] == SCHEMES[0]]
     assert metrics["fraction_below_p99_865"] == pytest.approx(first["below_p99_865"].mean())
     assert metrics["mean_log_ratio"] == pytest.approx(first["log_ratio_nominal"].mean())
     assert metrics["std_log_ratio"] == pytest.approx(float(np.std(first["log_ratio_nominal"], ddof=1)))
@@ -323,7 +330,7 @@ def test_no_validate_rows_gives_n_zero(tmp_path):
 
 
 def test_several_files_and_types_each_predicted_by_its_own_type(tmp_path):
-    dgb = {"d0_m": 9.144, "parachute_mass_kg": 12.3, "forebody_mass_kg": 90.7, "altitude_m": 38860, "mach": 1.56,
+    dgb = {"d0_m": 10.0, "parachute_mass_kg": 12.3, "forebody_mass_kg": 90.7, "altitude_m": 38860, "mach": 1.56,
            "density_factor": 0.956, "peak_force_N": 17400.0, "inflation_time_s": 0.21, "reference": "illustration"}
     ringsail = {**dgb, "parachute_type": "ringsail", "d0_m": 16.6, "parachute_mass_kg": 30.0,
                 "forebody_mass_kg": 180.0, "altitude_m": 39000, "mach": 1.4, "peak_force_N": 40000.0,
