@@ -1,5 +1,5 @@
 """The envelope stage against the simulation it summarises: envelope time / simulate time
-on the same cases (issue target: at most 0.2 on 2,000,000 cases).
+on the same cases (the target: at most 0.2 on 2,000,000 cases).
 
 Usage:  python benchmarks/bench_envelope.py [--n 2097152] [--experiment experiments/default.yaml]
         [--out /tmp/bench_envelope]
