@@ -14,6 +14,7 @@ References
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import TypeVar
@@ -253,6 +254,60 @@ RESULT_COLUMNS: dict[str, str] = {
     "n_rejected": "1",
     "n_rhs": "1",
 }
+# ---------------------------------------------------------------------------------------
+# Reefed openings (docs/reefing.md): up to REEFED_STAGES_MAX reefed stages, then the full
+# opening. Stages are numbered 1.. in the order they open; times t* from t* = 0.
+# ---------------------------------------------------------------------------------------
+REEFED_STAGES_MAX = 3
+#: The stages' names, by the kernel's stage code: 0 the full opening, i the reefed stage i.
+STAGE_LABELS: tuple[str, ...] = ("full", *(f"reefed_{i}" for i in range(1, REEFED_STAGES_MAX + 1)))
+#: The reefed stages' per-case inputs (columns of cases.parquet of a reefed experiment only)
+#: with units, and their defaults (no stage): reef_radius_i = R_r / R_p of stage i (NaN: no
+#: such stage); disreef_t_star_i its release time t* from t* = 0 (a stage whose release is
+#: not after its start, 0 or the previous release, is skipped).
+REEFING_INPUT_UNITS: dict[str, str] = {
+    **{f"reef_radius_{i}": "1" for i in range(1, REEFED_STAGES_MAX + 1)},
+    **{f"disreef_t_star_{i}": "1" for i in range(1, REEFED_STAGES_MAX + 1)},
+}
+REEFING_INPUTS: tuple[str, ...] = tuple(REEFING_INPUT_UNITS)
+REEFING_INPUT_DEFAULTS: dict[str, float] = {
+    name: (math.nan if name.startswith("reef_radius_") else math.inf) for name in REEFING_INPUTS}
+#: How a reefed stage ended (column reefed_{i}_status).
+REEFED_STAGE_STATUS_MEANINGS: dict[str, str] = {
+    "none": "the case has no such stage",
+    "reached": "r_c reached the stage's reefed radius and the line held it until the release",
+    "released_before_reached": "the release came before r_c reached the reefed radius",
+    "skipped": "the release was not after the stage's start (line cut at line stretch, or failed): "
+               "the canopy went straight on to the next stage",
+    "not_reached": "the case ended (t_max, a stall, slack lines, a failure) before the stage's release",
+}
+REEFED_STAGE_STATUS_LABELS: tuple[str, ...] = tuple(REEFED_STAGE_STATUS_MEANINGS)
+#: The kernel's results per reefed stage i (reefed experiments only), dimensionless as the
+#: other results; their names are these with the prefix reefed_{i}_.
+REEFED_STAGE_RESULT_UNITS: dict[str, str] = {
+    "status": "",
+    "t_start": "1",
+    "t_reached": "1",
+    "t_disreef": "1",
+    "fx_peak": "1",
+    "t_fx_peak": "1",
+    "velocity_ratio_at_disreef": "1",
+    "line_force_peak": "1",
+    "t_line_force_peak": "1",
+}
+#: The full stage's results and the stage of the whole history's peak (reefed only).
+FULL_STAGE_RESULT_UNITS: dict[str, str] = {
+    "full_t_start": "1",
+    "full_fx_peak": "1",
+    "full_t_fx_peak": "1",
+    "peak_stage": "",
+}
+REEFED_RESULT_COLUMNS: dict[str, str] = {
+    **{f"reefed_{i}_{name}": unit for i in range(1, REEFED_STAGES_MAX + 1)
+       for name, unit in REEFED_STAGE_RESULT_UNITS.items()},
+    **FULL_STAGE_RESULT_UNITS,
+}
+
 #: Result columns that count (integers).
 COUNT_COLUMNS: tuple[str, ...] = ("n_steps", "n_rejected", "n_rhs")
 
