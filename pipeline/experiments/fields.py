@@ -196,7 +196,7 @@ SECTIONS = {
     "dimensionless": ("dimensionless",),
 }
 TOP_LEVEL = ("name", "description", *SECTIONS["dimensional"], "dimensionless",
-              "model_form", "numerics", "sampling", "correlations")
+              "model_form", "reefing", "numerics", "sampling", "correlations")
 SAMPLING_KEYS = ("method", "n", "seed")
 FIELDS = {f.path: f for f in (*DIMENSIONAL_FIELDS, *DIMENSIONLESS_FIELDS, *NUMERICS_FIELDS, *MODEL_FORM_FIELDS)}
 

@@ -24,6 +24,14 @@ columns lose the exact Latin-hypercube or Sobol' stratification; the others keep
 Dispersed inputs are the design's columns in the schema's order (not the file's), so
 reordering keys in a file changes nothing.
 
+A reefed experiment's stages (:mod:`pipeline.experiments.reefing`: its dispersed ratios
+and disreef times, and a uniform per stage that may be skipped) are drawn from a second
+design of the same method, seeded by :func:`reefing_seed` of the experiment's seed, and
+appended to the first's columns (:func:`design_blocks`). The unreefed inputs therefore
+take the same values with or without the section, and an unreefed experiment's cases are
+what they were; each row pairs two independently scrambled (or seeded) points, so every
+case is still a uniform draw of all its inputs.
+
 References
 ----------
 .. [1] "A Simplified Dynamic Model of Parachute Inflation", J. Aircraft, 1974.
@@ -60,8 +68,16 @@ from pipeline.experiments.domain import DOMAIN_COLUMNS, outside_data_flags
 from pipeline.experiments.fields import FIELDS, field_spec
 from pipeline.experiments.loading import load_experiment
 from pipeline.experiments.model_form import reconstructed_columns
+from pipeline.experiments.reefing import (
+    STAGE_COLUMN_UNITS,
+    check_room_for_full_opening,
+    design_fields,
+    kernel_reefing_inputs,
+    reefing_columns,
+)
 from pipeline.experiments.schema import Experiment, default_line_length_m
 from pipeline.experiments.validation import check_case_count, correlation_matrix
+from pipeline.model.inputs import REEFED_STAGES_MAX, REEFING_INPUT_UNITS
 from pipeline.physics.conditions import column_units, dimensionless_columns
 
 if TYPE_CHECKING:  # pandas is imported by the functions that return DataFrames, when they run
@@ -122,6 +138,38 @@ def _qmc():
     return qmc
 
 
+#: Mixed with the experiment's seed into the reefing design's (:func:`reefing_seed`).
+REEFING_STREAM = 0x2EEF
+
+
+def reefing_seed(seed: int) -> int:
+    """The seed of a reefed experiment's second design: ``numpy.random.SeedSequence([seed,
+    REEFING_STREAM])``'s first 32-bit word, a stream apart from the experiment's own."""
+    return int(np.random.SeedSequence([seed, REEFING_STREAM]).generate_state(1)[0])
+
+
+def design_dimensions(experiment: Experiment) -> int:
+    """Columns of the experiment's design: its dispersed inputs, then the reefing section's
+    (:func:`pipeline.experiments.reefing.design_fields`)."""
+    return len(experiment.dispersed) + len(design_fields(experiment.reefing))
+
+
+def design_blocks(experiment: Experiment, n: int | None = None) -> Iterator[np.ndarray]:
+    """The experiment's uniform design in blocks (:func:`uniform_blocks`): one column per
+    dispersed input, then, for a reefed experiment, the columns of the reefing design
+    (same method, seed :func:`reefing_seed`). An unreefed experiment's is
+    :func:`uniform_blocks` itself."""
+    n = experiment.n if n is None else n
+    main = uniform_blocks(experiment.method, n, len(experiment.dispersed), experiment.seed)
+    d_reefing = len(design_fields(experiment.reefing))
+    if experiment.reefing is None:
+        yield from main
+        return
+    reefed = uniform_blocks(experiment.method, n, d_reefing, reefing_seed(experiment.seed))
+    for u, v in zip(main, reefed):
+        yield np.concatenate([u, v], axis=1)
+
+
 def uniforms(method: str, n: int, d: int, seed: int) -> np.ndarray:
     """The whole uniform design, shape (n, d); see :func:`uniform_blocks`."""
     return np.concatenate(list(uniform_blocks(method, n, d, seed)), axis=0)
@@ -156,17 +204,22 @@ def sampled_columns(experiment: Experiment, u: np.ndarray, start: int) -> dict[s
     ----------
     experiment : a validated :class:`Experiment`.
     u : ndarray, shape (rows, d): uniforms on [0, 1), one column per dispersed input in
-        :attr:`Experiment.dispersed` order [-].
+        :attr:`Experiment.dispersed` order, then the reefing design's
+        (:func:`design_blocks`) [-].
     start : case_id of the first row.
 
     Returns
     -------
     dict
         Column name -> array of ``rows`` values (``parachute_type``: an object array of
-        one str, read-only), in the order of :func:`sample_blocks`' frames.
+        one str, read-only), in the order of :func:`sample_blocks`' frames; a reefed
+        experiment's stage columns last
+        (:func:`pipeline.experiments.reefing.reefing_columns`).
     """
     rows = u.shape[0]
     dispersed = experiment.dispersed
+    if u.shape[1] != design_dimensions(experiment):
+        raise ValueError(f"expected {design_dimensions(experiment)} columns of uniforms, got {u.shape[1]}")
     scores = {path: u[:, j] for j, path in enumerate(dispersed)}
     if experiment.correlations:
         names = sorted({n for a, b, _ in experiment.correlations for n in (a, b)}, key=dispersed.index)
@@ -189,6 +242,8 @@ def sampled_columns(experiment: Experiment, u: np.ndarray, start: int) -> dict[s
     columns.update(reconstructed_columns(experiment.model_form, columns))
     for key, value in experiment.numerics.items():
         columns[key] = np.full(rows, float(value))
+    if experiment.reefing is not None:
+        columns.update(reefing_columns(experiment.reefing, u[:, len(dispersed):], experiment.parachute_type))
     return columns
 
 
@@ -196,8 +251,14 @@ def complete_columns(experiment: Experiment, columns: dict[str, np.ndarray]) -> 
     """Sampled inputs (:func:`sampled_columns`) to complete cases, as columns: the derived
     quantities and the model's inputs (:func:`pipeline.physics.conditions.dimensionless_columns`),
     then the flags of the cases outside the test data
-    (:func:`pipeline.experiments.domain.outside_data_flags`)."""
+    (:func:`pipeline.experiments.domain.outside_data_flags`); a reefed experiment's kernel
+    inputs (:func:`pipeline.experiments.reefing.kernel_reefing_inputs`) before the flags,
+    its cases refused where t_max leaves no room for the full opening
+    (:func:`pipeline.experiments.reefing.check_room_for_full_opening`)."""
     out = dimensionless_columns(columns, source=experiment.source)
+    if experiment.reefing is not None:
+        check_room_for_full_opening(experiment.reefing, out, float(experiment.numerics["t_max"]), experiment.source)
+        out.update(kernel_reefing_inputs(out, len(experiment.reefing.stages)))
     rows = len(out["case_id"])
     out["outside_data_range"], out["outside_data_inputs"] = outside_data_flags(out, rows, experiment.data_domain)
     return out
@@ -236,9 +297,8 @@ def sample_blocks(experiment: Experiment, n: int | None = None, seed: int | None
 
 def _sampled_blocks(experiment: Experiment, n: int | None, seed: int | None) -> Iterator[dict[str, np.ndarray]]:
     experiment = experiment.with_sampling(n=n, seed=seed)
-    d = len(experiment.dispersed)
     start = 0
-    for u in uniform_blocks(experiment.method, experiment.n, d, experiment.seed):
+    for u in design_blocks(experiment):
         yield sampled_columns(experiment, u, start)
         start += u.shape[0]
 
@@ -272,6 +332,9 @@ def case_units(columns: list[str]) -> dict[str, str]:
     units.update(column_units(columns))
     units.update(DOMAIN_COLUMNS)
     units["case_id"] = "1"
+    units.update(REEFING_INPUT_UNITS)
+    units.update({name.format(i=i): unit for name, unit in STAGE_COLUMN_UNITS.items()
+                  for i in range(1, REEFED_STAGES_MAX + 1)})
     return {c: units[c] for c in columns if c in units}
 
 
@@ -313,8 +376,7 @@ def write_cases(path: str | os.PathLike, experiment: Experiment, n: int | None =
 def cases_file_bytes(experiment: Experiment) -> float:
     """An upper estimate of the size of the cases file [bytes]: 8 bytes a cell of every
     column of a first block (uncompressed, as written), and 1 MB of footer and metadata."""
-    sample_block = _case_table(experiment, uniforms(experiment.method, 8, len(experiment.dispersed),
-                                                    experiment.seed), 0)
+    sample_block = _case_table(experiment, next(design_blocks(experiment, 8)), 0)
     return experiment.n * 8.0 * sample_block.num_columns + 1e6
 
 
@@ -330,7 +392,7 @@ def case_tables(experiment: Experiment, threads: int | None = None) -> Iterator[
     ``threads`` + 1 blocks are in hand.
     """
     threads = threads or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
-    blocks = uniform_blocks(experiment.method, experiment.n, len(experiment.dispersed), experiment.seed)
+    blocks = design_blocks(experiment)
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sample") as pool:
         pending: deque[Future] = deque()
         start = 0
@@ -349,7 +411,8 @@ def _case_table(experiment: Experiment, u: np.ndarray, start: int) -> pa.Table:
 
 def cases_from_uniforms(experiment: Experiment, u: np.ndarray, independent: bool = False) -> pd.DataFrame:
     """Complete cases (as in ``cases.parquet``) from a design of uniforms on [0, 1)^d,
-    one column per dispersed input in :attr:`Experiment.dispersed` order.
+    one column per dispersed input in :attr:`Experiment.dispersed` order, then the
+    reefing design's of a reefed experiment (:func:`design_dimensions` in all).
 
     ``independent=True`` ignores the experiment's correlations (a variance-based
     sensitivity design, e.g. Saltelli's, assumes independent inputs).

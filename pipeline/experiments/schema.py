@@ -26,6 +26,7 @@ from typing import Any
 
 from pipeline.experiments.distributions import Distribution
 from pipeline.experiments.fields import field_spec, parse_integer
+from pipeline.experiments.reefing import ReefingSpec
 from pipeline.model.inputs import PAPER_LINE_LENGTH_OVER_D0
 
 #: The suspension lines of an experiment that gives none: the paper's L_s = D_0 [1], per
@@ -64,6 +65,8 @@ class Experiment:
     data_domain : the test data's input ranges the cases are flagged against
         (:func:`pipeline.experiments.domain.resolve_data_domain`).
     notes : things a reader of the results should know (fallbacks, dropped correlations).
+    reefing : the reefed stages (:class:`pipeline.experiments.reefing.ReefingSpec`), or
+        None for an unreefed opening.
     """
 
     name: str
@@ -81,6 +84,7 @@ class Experiment:
     model_form: Mapping[str, Any] = field(default_factory=dict)
     data_domain: Mapping[str, Any] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    reefing: ReefingSpec | None = None
 
     @property
     def dispersed(self) -> list[str]:
@@ -130,6 +134,8 @@ class Experiment:
         out["model_form"] = dict(self.model_form)
         out["data_domain"] = dict(self.data_domain)
         out["notes"] = list(self.notes)
+        if self.reefing is not None:  # absent, not null, for an unreefed experiment: its record is unchanged
+            out["reefing"] = self.reefing.to_dict()
         return _encode_inf(out)
 
     def to_json(self) -> str:

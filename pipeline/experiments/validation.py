@@ -42,6 +42,7 @@ from pipeline.experiments.fields import (
     parse_value,
 )
 from pipeline.experiments.model_form import parse_model_form_section, resolve_model_form
+from pipeline.experiments.reefing import parse_reefing_section
 from pipeline.experiments.schema import Experiment, default_line_length_m
 from pipeline.stats.design_load import DESIGN_LOAD_STATISTIC, design_load_cases_required
 
@@ -164,10 +165,6 @@ def validate_experiment(
         raise field_error(source, "", "the experiment is empty")
     if not isinstance(raw, Mapping):
         raise field_error(source, "", "expected a mapping of fields at the top level")
-    if "reefing" in raw:  # refused by name: a reefing section must never run silently unreefed
-        raise field_error(source, "reefing", "reefed openings: the reefing section is not yet modelled "
-                                             "by the kernel (docs/reefing.md); the experiment is refused "
-                                             "rather than run unreefed")
     _check_keys(raw, TOP_LEVEL, source, "")
     kind = "dimensionless" if "dimensionless" in raw else "dimensional"
     if kind == "dimensionless":
@@ -203,6 +200,9 @@ def validate_experiment(
 
     inputs = _fill_either_or_defaults(values, kind)
     model_form = parse_model_form_section(raw.get("model_form"), source, parachute_type, kind)
+    if "reefing" in raw and raw["reefing"] is None:  # an empty section is no unreefed opening
+        raise field_error(source, "reefing", "expected a mapping with stages, got nothing")
+    reefing = parse_reefing_section(raw.get("reefing"), source, kind, parachute_type)
     method, n, seed = _sampling(sections["sampling"], source)
 
     # 'calibration' counts as dispersed here: it is, whenever the calibration has an interval.
@@ -212,7 +212,7 @@ def validate_experiment(
     experiment = Experiment(
         name=name.strip(), description=description.strip(), kind=kind, source=str(source),
         inputs=inputs, parachute_type=parachute_type, correlations=correlations,
-        method=method, n=n, seed=seed, numerics=numerics,
+        method=method, n=n, seed=seed, numerics=numerics, reefing=reefing,
     )
     # the model form first: it may draw C_R / C_D itself, or give the type's own calibration
     experiment = resolve_model_form(experiment, model_form, model_form_path)
