@@ -15,6 +15,7 @@ from pipeline.model.inputs import (
     DEFAULT_POST_INFLATION,
     MODEL_INPUTS,
     NUMERICS_INPUTS,
+    REEFING_INPUTS,
 )
 from pipeline.physics.dimensional import dimensional_columns
 from pipeline.physics.load_factors import load_factor_columns
@@ -32,14 +33,19 @@ LabelledColumns = dict[str, np.ndarray | model_api.Labels]
 MODEL_FORM_LOADS = ("peak_force_N", "inflation_time_s")
 
 
+#: The case columns that the model reads where present: its inputs, the numerics, and a
+#: reefed experiment's stages (absent: no stage).
+MODEL_CASE_COLUMNS: tuple[str, ...] = (*MODEL_INPUTS, *NUMERICS_INPUTS, *REEFING_INPUTS)
+
+
 def model_frame(cases: pd.DataFrame) -> pd.DataFrame:
-    """The columns of ``cases`` that the model reads (its inputs and numerics)."""
-    return cases[[c for c in [*MODEL_INPUTS, *NUMERICS_INPUTS] if c in cases.columns]]
+    """The columns of ``cases`` that the model reads (:data:`MODEL_CASE_COLUMNS`)."""
+    return cases[[c for c in MODEL_CASE_COLUMNS if c in cases.columns]]
 
 
 def model_columns(cases: Columns) -> dict[str, np.ndarray]:
     """The columns of ``cases`` that the model reads (:func:`model_frame`), as arrays."""
-    return {c: np.asarray(cases[c]) for c in [*MODEL_INPUTS, *NUMERICS_INPUTS] if c in cases}
+    return {c: np.asarray(cases[c]) for c in MODEL_CASE_COLUMNS if c in cases}
 
 
 def simulate_cases(cases: pd.DataFrame, mode: str = DEFAULT_MODE,

@@ -198,6 +198,14 @@ def sobol_to_file(experiment_path: str | os.PathLike, out_path: str | os.PathLik
     # no comparison file: the cases' flags outside the test data do not enter the indices
     experiment = load_experiment(experiment_path, calibration_path=calibration_path, comparison_path=None,
                                  model_form_path=model_form_path)
+    if experiment.reefing is not None:
+        # The Saltelli design spans the dispersed inputs only: the reefing section's own design
+        # (ratios, disreef times, skips) would be held at one draw and its share left out.
+        reason = (f"{experiment_path}: reefing: no Sobol' indices for a reefed experiment yet (the Saltelli "
+                  "design does not take the reefed stages' dimensions)")
+        io.write_json(out_path, {"enabled": False, "reason": reason})
+        log(f"sobol: switched off ({reason})")
+        return {"enabled": False, "reason": reason}
     result = experiment_sobol(experiment, n_base, seed, mode=mode, post_inflation=post_inflation)
     result["mode"] = mode
     io.write_json(out_path, result)

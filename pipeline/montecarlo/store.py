@@ -49,9 +49,15 @@ from pipeline.contracts.parts import (
 )
 from pipeline.contracts.plan import check_results_match_cases
 from pipeline.errors import InputError, require_upstream
-from pipeline.model.inputs import MODEL_INPUTS, NUMERICS_INPUTS, RESULT_COLUMNS
+from pipeline.model.inputs import (
+    MODEL_INPUTS,
+    NUMERICS_INPUTS,
+    REEFED_RESULT_COLUMNS,
+    REEFING_INPUTS,
+    RESULT_COLUMNS,
+)
 from pipeline.model.labels import Labels
-from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS
+from pipeline.physics.dimensional import DIMENSIONAL_INPUTS, DIMENSIONAL_RESULTS, REEFED_DIMENSIONAL_RESULTS
 from pipeline.physics.load_factors import LOAD_FACTOR_INPUTS, LOAD_FACTOR_RESULTS
 from pipeline.physics.model_form import MODEL_FORM_INPUTS, MODEL_FORM_RESULTS
 
@@ -61,6 +67,17 @@ if TYPE_CHECKING:  # the readers of results into DataFrames import it: simulate 
 #: Columns of a results part, with units.
 RESULT_UNITS = {"case_id": "1", "status": "", "status_reason": "", **RESULT_COLUMNS, **DIMENSIONAL_RESULTS, **MODEL_FORM_RESULTS,
                 **LOAD_FACTOR_RESULTS}
+#: A reefed experiment's stage columns of a results part, with units: the kernel's and their
+#: dimensional forms. Written (with their units) only where a part has them, so that an
+#: unreefed experiment's parts are what they were.
+REEFED_RESULT_UNITS = {**REEFED_RESULT_COLUMNS, **REEFED_DIMENSIONAL_RESULTS}
+
+
+def result_units(columns: Iterable[str]) -> dict[str, str]:
+    """The units of a results part of these columns: :data:`RESULT_UNITS`, and those of
+    :data:`REEFED_RESULT_UNITS` that it has."""
+    present = set(columns)
+    return {**RESULT_UNITS, **{k: v for k, v in REEFED_RESULT_UNITS.items() if k in present}}
 
 
 # ---------------------------------------------------------------------------------------
@@ -84,7 +101,8 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     """The given rows of the cases file (case_id is the row number), in the given order,
     as one array per column: only the columns the model and the dimensional results
     need, from only the row groups that hold them (a range of rows is sliced from them,
-    not copied). Missing dimensional columns are NaN."""
+    not copied). Missing dimensional columns are NaN; a reefed experiment's stage inputs
+    (:data:`pipeline.model.inputs.REEFING_INPUTS`) are read where the file has them."""
     rows = np.asarray(rows, dtype=np.int64)
     # A range of rows (a chunk) is mapped, not read: its row groups are decoded from the
     # page cache without a copy. Scattered rows (the kept histories) are read: a mapping
@@ -93,8 +111,8 @@ def read_case_columns(cases_path: str | os.PathLike, rows: np.ndarray) -> dict[s
     in_range = rows.size > 0 and bool(np.all(np.diff(rows) == 1))
     pf = pq.ParquetFile(cases_path, memory_map=in_range)
     present = set(pf.schema_arrow.names)
-    wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *DIMENSIONAL_INPUTS, *MODEL_FORM_INPUTS,
-                          *LOAD_FACTOR_INPUTS] if c in present]
+    wanted = [c for c in ["case_id", *MODEL_INPUTS, *NUMERICS_INPUTS, *REEFING_INPUTS, *DIMENSIONAL_INPUTS,
+                          *MODEL_FORM_INPUTS, *LOAD_FACTOR_INPUTS] if c in present]
     pieces, order, offset = [], [], 0
     for group in range(pf.num_row_groups):
         size = pf.metadata.row_group(group).num_rows
@@ -184,7 +202,7 @@ def write_chunk(out_dir: str | os.PathLike, index: int, results: Mapping[str, np
     bands_path, results_path = out / "bands" / band_part_name(index), out / "results" / part_name(index)
     with io.atomic_path(bands_path) as tmp:
         write_npz(tmp, band_part)
-    io.write_parquet(results_path, results_table(results), units=RESULT_UNITS)
+    io.write_parquet(results_path, results_table(results), units=result_units(results))
     io.write_json(out / "results" / chunk_record_name(index),
                   {"index": index, "results": parquet_record(results_path),
                    "bands": npz_record(bands_path)})

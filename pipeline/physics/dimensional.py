@@ -3,6 +3,10 @@
 The inverse of :mod:`pipeline.physics.conditions` for the results of [1]: time [s] =
 t* R_p / V_0; force [N] = f_x q_0 S_p; distance [m] = x R_p; velocity [m/s] = u V_0. A
 case without R_p, V_0, q_0, S_p (a dimensionless experiment) has NaN dimensional results.
+A reefed experiment's per-stage results (docs/reefing.md) convert alike, and the reefing
+line's radial force f_r = F_R / (q_0 S_p) to its hoop tension T = f_r q_0 S_p / (2 pi) [N]
+(:func:`pipeline.physics.reefing.reefing_line_tension_N`); times stay measured from
+t* = 0 (line stretch).
 
 References
 ----------
@@ -15,6 +19,9 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from pipeline.model.inputs import REEFED_STAGES_MAX
+from pipeline.physics.reefing import reefing_line_tension_N
 
 if TYPE_CHECKING:  # only in the hints: the sample stage, which imports this, needs no pandas
     import pandas as pd
@@ -35,6 +42,33 @@ DIMENSIONAL_RESULTS = {
     "force_at_inflation_N": "N",
     "inflation_distance_m": "m",
     "velocity_at_inflation_m_s": "m/s",
+}
+
+
+#: A reefed stage's dimensional results, with units ({i}: the stage, 1..3), from the
+#: kernel's reefed_{i}_* columns (pipeline.model.inputs.REEFED_STAGE_RESULT_UNITS):
+#: its peak line force over the stage (start to release, or to the case's end) and its
+#: time from line stretch; its inflation time, start to reaching its reefed radius (NaN
+#: unless reached); the forebody's speed at its release (NaN unless released); the
+#: reefing line's peak hoop tension while held.
+REEFED_STAGE_DIMENSIONAL_RESULTS = {
+    "reefed_{i}_peak_force_N": "N",
+    "reefed_{i}_time_of_peak_s": "s",
+    "reefed_{i}_inflation_time_s": "s",
+    "reefed_{i}_velocity_at_disreef_m_s": "m/s",
+    "reefed_{i}_line_tension_N": "N",
+}
+#: The full stage's: its peak from the last release to the end (held phase included), its
+#: time from line stretch, and its inflation time, the last release to r_c = 1.
+FULL_STAGE_DIMENSIONAL_RESULTS = {
+    "full_peak_force_N": "N",
+    "full_time_of_peak_s": "s",
+    "full_inflation_time_s": "s",
+}
+REEFED_DIMENSIONAL_RESULTS = {
+    **{name.format(i=i): unit for i in range(1, REEFED_STAGES_MAX + 1)
+       for name, unit in REEFED_STAGE_DIMENSIONAL_RESULTS.items()},
+    **FULL_STAGE_DIMENSIONAL_RESULTS,
 }
 
 
@@ -75,12 +109,18 @@ def dimensional_columns(results: pd.DataFrame | Mapping[str, np.ndarray],
     row by row alike): time [s] = t* R_p / V0, force [N] = f_x q0 S_p, distance [m] =
     x_f R_p, velocity [m/s] = u V0; the quantities at full inflation for inflated cases
     only (NaN otherwise). ``inflated`` marks those cases (bool per row), when given;
-    otherwise they are those whose ``status`` is "inflated"."""
+    otherwise they are those whose ``status`` is "inflated". Then a reefed experiment's
+    per-stage columns (:func:`reefed_dimensional_columns`)."""
     rp = np.asarray(cases["rp_m"], dtype=float)
     v0 = np.asarray(cases["velocity_m_s"], dtype=float)
     scale = force_scale(cases)
     if inflated is None:
         inflated = np.asarray(results["status"]) == "inflated"
+    return {**_unreefed_columns(results, rp, v0, scale, inflated), **reefed_dimensional_columns(results, cases)}
+
+
+def _unreefed_columns(results, rp: np.ndarray, v0: np.ndarray, scale: np.ndarray,
+                      inflated: np.ndarray) -> dict[str, np.ndarray]:
     return {
         "inflation_time_s": np.asarray(results["t_inflation"]) * rp / v0,
         "peak_force_N": result_column(results, "fx_peak") * scale,
@@ -94,6 +134,53 @@ def dimensional_columns(results: pd.DataFrame | Mapping[str, np.ndarray],
         "velocity_at_inflation_m_s": np.where(
             inflated, result_column(results, "velocity_ratio_at_inflation") * v0, np.nan),
     }
+
+
+def reefed_dimensional_columns(results: pd.DataFrame | Mapping[str, np.ndarray],
+                               cases: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns of :data:`REEFED_DIMENSIONAL_RESULTS` that the results have the kernel's
+    columns for (none for an unreefed experiment's): a stage i's where ``reefed_{i}_fx_peak``
+    is there, the full stage's where ``full_fx_peak`` is.
+
+    Time [s] = t* R_p / V0 (from line stretch, t* = 0), force [N] = f_x q0 S_p, velocity
+    [m/s] = u V0, and the line's hoop tension [N] = f_r q0 S_p / (2 pi) of its peak radial
+    force ``reefed_{i}_line_force_peak``; an inflation time is the difference of two t*:
+    ``reefed_{i}_t_reached - reefed_{i}_t_start``, ``t_inflation - full_t_start``.
+
+    Parameters
+    ----------
+    results : the model's results, with the kernel's reefed columns
+        (:data:`pipeline.model.inputs.REEFED_RESULT_COLUMNS`) where present.
+    cases : the cases, row by row alike, with ``rp_m`` [m], ``velocity_m_s`` [m/s],
+        ``dynamic_pressure_Pa`` [Pa], ``sp_m2`` [m^2].
+    """
+    if "full_fx_peak" not in results and not any(f"reefed_{i}_fx_peak" in results
+                                                  for i in range(1, REEFED_STAGES_MAX + 1)):
+        return {}
+    rp = np.asarray(cases["rp_m"], dtype=float)
+    v0 = np.asarray(cases["velocity_m_s"], dtype=float)
+    q0 = np.asarray(cases["dynamic_pressure_Pa"], dtype=float)
+    sp = np.asarray(cases["sp_m2"], dtype=float)
+    seconds = rp / v0
+
+    def column(name: str) -> np.ndarray:
+        return np.asarray(results[name], dtype=float)
+
+    out: dict[str, np.ndarray] = {}
+    for i in range(1, REEFED_STAGES_MAX + 1):
+        stage = f"reefed_{i}_"
+        if stage + "fx_peak" not in results:
+            continue
+        out[stage + "peak_force_N"] = column(stage + "fx_peak") * q0 * sp
+        out[stage + "time_of_peak_s"] = column(stage + "t_fx_peak") * seconds
+        out[stage + "inflation_time_s"] = (column(stage + "t_reached") - column(stage + "t_start")) * seconds
+        out[stage + "velocity_at_disreef_m_s"] = column(stage + "velocity_ratio_at_disreef") * v0
+        out[stage + "line_tension_N"] = reefing_line_tension_N(column(stage + "line_force_peak"), q0, sp)
+    if "full_fx_peak" in results:
+        out["full_peak_force_N"] = column("full_fx_peak") * q0 * sp
+        out["full_time_of_peak_s"] = column("full_t_fx_peak") * seconds
+        out["full_inflation_time_s"] = (column("t_inflation") - column("full_t_start")) * seconds
+    return out
 
 
 def dimensional_results(results: pd.DataFrame, cases: pd.DataFrame) -> pd.DataFrame:
