@@ -141,6 +141,44 @@ MEANINGS: dict[str, str] = {
     "width_time": "p99_865_time_s / measured inflation time",
 }
 
+#: The reefed stages' columns (a reefed experiment's files only; docs/reefing.md), {i} the
+#: stage 1..3; times t* and seconds from line stretch (t* = 0).
+_STAGE_MEANINGS: dict[str, str] = {
+    # cases.parquet
+    "reef_radius_{i}": "stage {i}'s reefed radius r_r = R_r / R_p = sqrt(drag-area ratio) (kernel input; NaN: no such stage)",
+    "disreef_t_star_{i}": "stage {i}'s release t* (kernel input; a skipped stage's is the previous stage's, 0 for stage 1)",
+    "reefed_{i}_drag_area_ratio": "stage {i}'s drag-area ratio (C_D S)_r / (C_D S)_0 as drawn",
+    "reefed_{i}_reefing_ratio": "stage {i}'s reefing ratio tau_r = D_r / D_0 as drawn (stages that give it)",
+    "reefed_{i}_disreef_time_s": "stage {i}'s disreef time from line stretch, as drawn (before any skip)",
+    "reefed_{i}_skipped": "1 where stage {i} was drawn skipped (its skip_probability)",
+    # results: the kernel's
+    "reefed_{i}_status": "how stage {i} ended: none, reached, released_before_reached, skipped, not_reached",
+    "reefed_{i}_t_start": "t* at which stage {i} began",
+    "reefed_{i}_t_reached": "t* at which r_c reached stage {i}'s reefed radius (NaN unless reached)",
+    "reefed_{i}_t_disreef": "t* of stage {i}'s release (NaN unless released)",
+    "reefed_{i}_fx_peak": "peak line-force coefficient over stage {i} (its start to its release or the end)",
+    "reefed_{i}_t_fx_peak": "t* of reefed_{i}_fx_peak",
+    "reefed_{i}_velocity_ratio_at_disreef": "forebody speed over V_0 at stage {i}'s release",
+    "reefed_{i}_line_force_peak": "the reefing line's peak radial force F_R / (q_0 S_p) while stage {i} is held",
+    "reefed_{i}_t_line_force_peak": "t* of reefed_{i}_line_force_peak",
+    # results: in units
+    "reefed_{i}_peak_force_N": "peak line force over stage {i} (the model's own)",
+    "reefed_{i}_time_of_peak_s": "time of reefed_{i}_peak_force_N from line stretch",
+    "reefed_{i}_inflation_time_s": "stage {i}'s inflation time, its start to reaching its reefed radius",
+    "reefed_{i}_velocity_at_disreef_m_s": "forebody speed at stage {i}'s release",
+    "reefed_{i}_line_tension_N": "the reefing line's peak hoop tension F_R / (2 pi) while stage {i} is held (the model's own)",
+}
+MEANINGS.update({name.format(i=i): text.format(i=i) for name, text in _STAGE_MEANINGS.items() for i in (1, 2, 3)})
+MEANINGS.update({
+    "full_t_start": "t* at which the full stage began (the last release; 0 unreefed)",
+    "full_fx_peak": "peak line-force coefficient from full_t_start to the end (held phase included)",
+    "full_t_fx_peak": "t* of full_fx_peak",
+    "peak_stage": "the stage that set fx_peak: full, reefed_1, reefed_2 or reefed_3",
+    "full_peak_force_N": "peak line force of the full stage (the model's own)",
+    "full_time_of_peak_s": "time of full_peak_force_N from line stretch",
+    "full_inflation_time_s": "the full stage's inflation time, the last release to r_c = 1",
+})
+
 
 def _files() -> dict[str, tuple[str, dict[str, str]]]:
     """Each output file: (the stage that writes it, its columns -> units), from the code."""
@@ -151,19 +189,23 @@ def _files() -> dict[str, tuple[str, dict[str, str]]]:
     from pipeline.experiments.sampling import case_units
     from pipeline.model.inputs import MODEL_INPUT_UNITS
     from pipeline.montecarlo.histories import HISTORY_UNITS
-    from pipeline.montecarlo.store import RESULT_UNITS
+    from pipeline.model.inputs import REEFED_STAGES_MAX, REEFING_INPUTS
+    from pipeline.experiments.reefing import STAGE_COLUMN_UNITS
+    from pipeline.montecarlo.store import REEFED_RESULT_UNITS, RESULT_UNITS
     from pipeline.outputs.folder import BAND_PERCENTILES, BAND_UNITS
     from pipeline.physics.conditions import DERIVED_UNITS
     from pipeline.stats.keys import percentile_key
     from pipeline.testdata.columns import TABLE1_UNITS
 
-    candidates = ["case_id", *(spec.column for spec in FIELDS.values()), *DERIVED_UNITS, *MODEL_INPUT_UNITS]
+    stages = [name.format(i=i) for i in range(1, REEFED_STAGES_MAX + 1) for name in STAGE_COLUMN_UNITS]
+    candidates = ["case_id", *(spec.column for spec in FIELDS.values()), *DERIVED_UNITS, *MODEL_INPUT_UNITS,
+                  *stages, *REEFING_INPUTS]
     cases = {"parachute_type": "", **case_units(list(dict.fromkeys(candidates))), **DOMAIN_COLUMNS}
     bands = {**BAND_UNITS, "x": "x_unit", "bin_width": "value_unit",
              **{percentile_key(p): "value_unit" for p in BAND_PERCENTILES}}
     return {
         "outputs/E/cases.parquet": ("sample", cases),
-        "outputs/E/results/part-*.parquet": ("simulate", dict(RESULT_UNITS)),
+        "outputs/E/results/part-*.parquet": ("simulate", {**RESULT_UNITS, **REEFED_RESULT_UNITS}),
         "outputs/E/histories.parquet": ("simulate", dict(HISTORY_UNITS)),
         "outputs/E/envelope.parquet": ("envelope", bands),
         "data/processed/table1.parquet": ("ingest", dict(TABLE1_UNITS)),
