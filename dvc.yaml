@@ -161,6 +161,8 @@ stages:
       deps:
         - data/coefficients/drag_coefficients.csv
         - data/coefficients/drag_coefficients.meta.yaml
+        - data/coefficients/reefing_ratio.csv          # a reefed stage's reefing ratio -> drag-area ratio
+        - data/coefficients/reefing_ratio.meta.yaml
         - metrics/calibration.json
         - metrics/comparison.json          # test-data ranges (data_domain)
         - metrics/model_form.json          # per-type evidence: the model form of the cases
@@ -272,6 +274,8 @@ stages:
       deps:
         - data/coefficients/drag_coefficients.csv
         - data/coefficients/drag_coefficients.meta.yaml
+        - data/coefficients/reefing_ratio.csv          # read when the experiment is validated
+        - data/coefficients/reefing_ratio.meta.yaml
         - metrics/calibration.json
         - metrics/model_form.json          # the per-type model-form evidence (no test-data ranges: not read)
         # the stage's import closure (tests/unit/test_architecture.py holds it)
@@ -370,6 +374,7 @@ stages:
         - pipeline/experiments
         - pipeline/handbook/__init__.py
         - pipeline/handbook/knacke.py
+        - pipeline/handbook/staged_drag_area.py   # the reefed experiment's cross-check
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics

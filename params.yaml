@@ -2,6 +2,7 @@
 experiments:
   - default
   - dgb_low_altitude
+  - ringsail_reefed   # reefed openings (docs/reefing.md); its sobol stage writes no indices (said in its file)
 
 # The paper's parametric study (J. Aircraft, 1974): C_R = 0.77 C_D, B_x = 0.5, B_r = 1,
 # Fr = 100, L_s = D_0 and R_p = 0.35 D_0 (x0 = 1.5 / 0.35), r_c(0) = 0.25.
