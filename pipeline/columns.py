@@ -186,11 +186,14 @@ def _files() -> dict[str, tuple[str, dict[str, str]]]:
     from pipeline.analysis.validation_outputs import VALIDATION_UNITS
     from pipeline.experiments.domain import DOMAIN_COLUMNS
     from pipeline.experiments.fields import FIELDS
-    from pipeline.experiments.sampling import case_units
-    from pipeline.model.inputs import MODEL_INPUT_UNITS
-    from pipeline.montecarlo.histories import HISTORY_UNITS
-    from pipeline.model.inputs import REEFED_STAGES_MAX, REEFING_INPUTS
     from pipeline.experiments.reefing import STAGE_COLUMN_UNITS
+    from pipeline.experiments.sampling import case_units
+    from pipeline.model.inputs import (
+        MODEL_INPUT_UNITS,
+        REEFED_STAGES_MAX,
+        REEFING_INPUTS,
+    )
+    from pipeline.montecarlo.histories import HISTORY_UNITS
     from pipeline.montecarlo.store import REEFED_RESULT_UNITS, RESULT_UNITS
     from pipeline.outputs.folder import BAND_PERCENTILES, BAND_UNITS
     from pipeline.physics.conditions import DERIVED_UNITS

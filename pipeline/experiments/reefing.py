@@ -288,6 +288,17 @@ def _parse_cross_check(raw: Any, n_stages: int, source: str) -> StagedDragAreaSp
 # ---------------------------------------------------------------------------------------
 # Sampling
 # ---------------------------------------------------------------------------------------
+#: Mixed with the experiment's seed into the reefing design's (:func:`reefing_seed`).
+REEFING_STREAM = 0x2EEF
+
+
+def reefing_seed(seed: int) -> int:
+    """The seed of a reefed experiment's second design (the stages' draws):
+    ``numpy.random.SeedSequence([seed, REEFING_STREAM])``'s first 32-bit word, a stream
+    apart from the experiment's own."""
+    return int(np.random.SeedSequence([seed, REEFING_STREAM]).generate_state(1)[0])
+
+
 def design_fields(spec: ReefingSpec | None) -> list[tuple[int, str]]:
     """The reefing section's dimensions of the design, in order: (stage index, field) for
     each dispersed ratio and disreef time, and (stage index, ``skip_probability``) for each

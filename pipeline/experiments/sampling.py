@@ -24,13 +24,11 @@ columns lose the exact Latin-hypercube or Sobol' stratification; the others keep
 Dispersed inputs are the design's columns in the schema's order (not the file's), so
 reordering keys in a file changes nothing.
 
-A reefed experiment's stages (:mod:`pipeline.experiments.reefing`: its dispersed ratios
-and disreef times, and a uniform per stage that may be skipped) are drawn from a second
-design of the same method, seeded by :func:`reefing_seed` of the experiment's seed, and
-appended to the first's columns (:func:`design_blocks`). The unreefed inputs therefore
-take the same values with or without the section, and an unreefed experiment's cases are
-what they were; each row pairs two independently scrambled (or seeded) points, so every
-case is still a uniform draw of all its inputs.
+A reefed experiment's stages (:mod:`pipeline.experiments.reefing`: dispersed ratios and
+disreef times, a uniform per stage that may be skipped) come from a second design of the
+same method and a seed of their own, appended to the first's columns
+(:func:`design_blocks`): the other inputs take the values they take without the section,
+and each row pairs two independent points, a uniform draw of all its inputs.
 
 References
 ----------
@@ -74,6 +72,7 @@ from pipeline.experiments.reefing import (
     design_fields,
     kernel_reefing_inputs,
     reefing_columns,
+    reefing_seed,
 )
 from pipeline.experiments.schema import Experiment, default_line_length_m
 from pipeline.experiments.validation import check_case_count, correlation_matrix
@@ -138,16 +137,6 @@ def _qmc():
     return qmc
 
 
-#: Mixed with the experiment's seed into the reefing design's (:func:`reefing_seed`).
-REEFING_STREAM = 0x2EEF
-
-
-def reefing_seed(seed: int) -> int:
-    """The seed of a reefed experiment's second design: ``numpy.random.SeedSequence([seed,
-    REEFING_STREAM])``'s first 32-bit word, a stream apart from the experiment's own."""
-    return int(np.random.SeedSequence([seed, REEFING_STREAM]).generate_state(1)[0])
-
-
 def design_dimensions(experiment: Experiment) -> int:
     """Columns of the experiment's design: its dispersed inputs, then the reefing section's
     (:func:`pipeline.experiments.reefing.design_fields`)."""
@@ -157,16 +146,16 @@ def design_dimensions(experiment: Experiment) -> int:
 def design_blocks(experiment: Experiment, n: int | None = None) -> Iterator[np.ndarray]:
     """The experiment's uniform design in blocks (:func:`uniform_blocks`): one column per
     dispersed input, then, for a reefed experiment, the columns of the reefing design
-    (same method, seed :func:`reefing_seed`). An unreefed experiment's is
-    :func:`uniform_blocks` itself."""
+    (same method, seed :func:`pipeline.experiments.reefing.reefing_seed`). An unreefed
+    experiment's is :func:`uniform_blocks` itself."""
     n = experiment.n if n is None else n
     main = uniform_blocks(experiment.method, n, len(experiment.dispersed), experiment.seed)
-    d_reefing = len(design_fields(experiment.reefing))
     if experiment.reefing is None:
         yield from main
         return
-    reefed = uniform_blocks(experiment.method, n, d_reefing, reefing_seed(experiment.seed))
-    for u, v in zip(main, reefed):
+    reefed = uniform_blocks(experiment.method, n, len(design_fields(experiment.reefing)),
+                            reefing_seed(experiment.seed))
+    for u, v in zip(main, reefed, strict=True):
         yield np.concatenate([u, v], axis=1)
 
 
@@ -213,8 +202,7 @@ def sampled_columns(experiment: Experiment, u: np.ndarray, start: int) -> dict[s
     dict
         Column name -> array of ``rows`` values (``parachute_type``: an object array of
         one str, read-only), in the order of :func:`sample_blocks`' frames; a reefed
-        experiment's stage columns last
-        (:func:`pipeline.experiments.reefing.reefing_columns`).
+        experiment's stages last (:func:`pipeline.experiments.reefing.reefing_columns`).
     """
     rows = u.shape[0]
     dispersed = experiment.dispersed
@@ -251,10 +239,8 @@ def complete_columns(experiment: Experiment, columns: dict[str, np.ndarray]) -> 
     """Sampled inputs (:func:`sampled_columns`) to complete cases, as columns: the derived
     quantities and the model's inputs (:func:`pipeline.physics.conditions.dimensionless_columns`),
     then the flags of the cases outside the test data
-    (:func:`pipeline.experiments.domain.outside_data_flags`); a reefed experiment's kernel
-    inputs (:func:`pipeline.experiments.reefing.kernel_reefing_inputs`) before the flags,
-    its cases refused where t_max leaves no room for the full opening
-    (:func:`pipeline.experiments.reefing.check_room_for_full_opening`)."""
+    (:func:`pipeline.experiments.domain.outside_data_flags`); a reefed experiment's stage
+    inputs before them (:mod:`pipeline.experiments.reefing`), or its t_max refused."""
     out = dimensionless_columns(columns, source=experiment.source)
     if experiment.reefing is not None:
         check_room_for_full_opening(experiment.reefing, out, float(experiment.numerics["t_max"]), experiment.source)

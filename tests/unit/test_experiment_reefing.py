@@ -18,7 +18,13 @@ from pipeline.errors import InputError
 from pipeline.experiments import load_experiment
 from pipeline.experiments import reefing as reefing_section
 from pipeline.experiments.reefing import FULL_OPENING_ALLOWANCE_T_STAR
-from pipeline.experiments.sampling import build_cases, case_tables, design_blocks, run_sample, uniform_blocks
+from pipeline.experiments.sampling import (
+    build_cases,
+    case_tables,
+    design_blocks,
+    run_sample,
+    uniform_blocks,
+)
 from pipeline.model.inputs import REEFING_INPUTS
 from pipeline.physics.reefing import drag_area_ratio
 

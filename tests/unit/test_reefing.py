@@ -1,7 +1,7 @@
 """pipeline.physics.reefing: the shipped curve against its source, the interpolation's
 shape, every refusal, the reefed radius, the tight-stage rule, the line's radial force
-against the paper's steady-state condition and a ring's equilibrium; and the refusal of
-an experiment's reefing section."""
+against the paper's steady-state condition and a ring's equilibrium (the experiment's
+reefing section: tests/unit/test_experiment_reefing.py)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,6 @@ import yaml
 from scipy.integrate import quad
 
 from pipeline.errors import InputError
-from pipeline.experiments import load_experiment
 from pipeline.geometry import cone_sphere
 from pipeline.physics import reefing
 from pipeline.physics.reefing import (
@@ -183,15 +182,3 @@ def test_the_catch_impulse_is_the_radial_momentum_stopped():
     mass_kg = (k_c * r**2 + b_r * r**3) * 4 / 3 * rho * math.pi * rp**3
     assert catch_impulse_N_s(r, w, k_c, b_r, rho, rp, v0) == pytest.approx(mass_kg * w * v0, rel=1e-14)
     assert catch_impulse_N_s(r, -w, k_c, b_r, rho, rp, v0) == 0.0
-
-
-def test_an_experiment_with_a_reefing_section_is_refused_in_one_line(tmp_path):
-    data = yaml.safe_load((reefing.DEFAULT_REEFING_TABLE.parents[2] / "experiments" / "default.yaml").read_text())
-    data["reefing"] = {"stages": [{"drag_area_ratio": 0.1, "disreef_time_s": 6.0}]}
-    path = tmp_path / "reefed.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    with pytest.raises(InputError) as err:
-        load_experiment(path, calibration_path=None, comparison_path=None, model_form_path=None)
-    message = str(err.value)
-    assert message.startswith(f"{path}: reefing: reefed openings:") and "not yet modelled by the kernel" in message
-    assert "\n" not in message
