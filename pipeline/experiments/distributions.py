@@ -102,7 +102,10 @@ def real_parameter(value: Any, where: str, name: str, allow_inf: bool = False) -
         ):
             return float(value.strip().lower().replace("infinity", "inf"))
         raise _fail(f"{where}.{name}", f"expected a number, got {value!r}")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:  # an integer beyond any float
+        raise _fail(f"{where}.{name}", f"expected a finite number, got an integer of {len(str(value))} digits") from None
     if math.isnan(out) or (math.isinf(out) and not allow_inf):
         raise _fail(f"{where}.{name}", f"expected a finite number, got {value!r}")
     return out

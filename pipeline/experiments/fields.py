@@ -217,7 +217,11 @@ def parse_number(value: Any, spec: FieldSpec, source: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise field_error(source, spec.path, f"expected a number{' or a distribution' if spec.dispersible else ''}, "
                                              f"got {value!r}")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:  # an integer beyond any float
+        raise field_error(source, spec.path, f"must be {spec.range_text()}, got an integer of "
+                                             f"{len(str(value))} digits") from None
     if math.isnan(out):
         raise field_error(source, spec.path, "expected a number, got NaN")
     if not spec.contains(out):

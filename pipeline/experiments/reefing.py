@@ -261,6 +261,17 @@ def _check_order(stages: Sequence[ReefedStageSpec], source: str, parachute_type:
         previous_ratio, previous_time = high, t_high
 
 
+def _finite(value: Any) -> float | None:
+    """A finite number as a float, or None (text, a boolean, NaN, inf, an integer beyond floats)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        out = float(value)
+    except OverflowError:
+        return None
+    return out if math.isfinite(out) else None
+
+
 def _parse_cross_check(raw: Any, n_stages: int, source: str) -> StagedDragAreaSpec:
     path = f"{SECTION}.cross_check"
     raw = _mapping(raw, source, path, CROSS_CHECK_KEYS)
@@ -273,14 +284,13 @@ def _parse_cross_check(raw: Any, n_stages: int, source: str) -> StagedDragAreaSp
                                              f"ones, then the full opening), got {values!r}")
         bound, open_ = _CROSS_CHECK_BOUNDS[key]
         for j, value in enumerate(values):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or \
-                    not (value > bound if open_ else value >= bound):
+            value = _finite(value)
+            if value is None or not (value > bound if open_ else value >= bound):
                 raise field_error(source, f"{where}[{j}]", f"expected a finite number {'>' if open_ else '>='} "
                                                            f"{bound:g}, got {value!r}")
-        lists[key] = tuple(float(v) for v in values)
+        lists[key] = tuple(_finite(v) for v in values)
     exponent = raw.get("velocity_exponent", 1.0)
-    if isinstance(exponent, bool) or not isinstance(exponent, (int, float)) or not math.isfinite(exponent) \
-            or exponent < 0:
+    if _finite(exponent) is None or exponent < 0:
         raise field_error(source, f"{path}.velocity_exponent", f"expected a finite number >= 0, got {exponent!r}")
     return StagedDragAreaSpec(**lists, velocity_exponent=float(exponent))
 

@@ -103,13 +103,13 @@ def _parse_correlations(raw: Any, dispersed: list[str], source: str) -> tuple[tu
                                   f"is not dispersed, so it cannot be correlated (dispersed inputs: {listed})")
         if a == b:
             raise field_error(source, where, f"correlates {a} with itself")
-        if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not -1 <= float(rho) <= 1:
+        if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not -1 <= rho <= 1:
             raise field_error(source, where, f"rho must be a number in [-1, 1], got {rho!r}")
         key = frozenset((a, b))
         if key in seen:
             raise field_error(source, where, f"the pair {a}, {b} is given twice")
         seen.add(key)
-        pairs.append((a, b, float(rho)))
+        pairs.append((a, b, float(rho)))  # within [-1, 1]: a float
     if pairs:
         check_correlation_matrix(pairs, dispersed, source)
     return tuple(pairs)

@@ -115,6 +115,9 @@ def test_a_malformed_section_is_refused_in_one_line(tmp_path, edit, field, words
     ({"drag_area_ratio": 1.0, "disreef_time_s": 16.0}, "drag_area_ratio", ["in (0, 1)", "got 1"]),
     ({"drag_area_ratio": 0.0, "disreef_time_s": 16.0}, "drag_area_ratio", ["in (0, 1)"]),
     ({"drag_area_ratio": "0.2", "disreef_time_s": 16.0}, "drag_area_ratio", ["expected a number"]),
+    ({"drag_area_ratio": 10**400, "disreef_time_s": 16.0}, "drag_area_ratio", ["an integer of 401 digits"]),
+    ({"drag_area_ratio": {"dist": "uniform", "low": 0.2, "high": 10**400}, "disreef_time_s": 16.0},
+     "drag_area_ratio.high", ["an integer of 401 digits"]),
     ({"drag_area_ratio": {"dist": "uniform", "low": 0.5, "high": 1.2}, "disreef_time_s": 16.0},
      "drag_area_ratio", ["up to 1.2", "outside the valid range"]),
     ({"drag_area_ratio": {"dist": "normal", "mean": 0.2, "std": 0.01}, "disreef_time_s": 16.0},
@@ -180,6 +183,8 @@ def test_a_reefing_ratio_outside_a_reefed_stage_is_refused(tmp_path, ringsail_as
     (lambda c: {**c, "opening_exponents": [0.0, 1.0, 1.0]}, "opening_exponents[0]", ["> 0"]),
     (lambda c: {**c, "overinflation_ramp_s": [0.5, True, 0.0]}, "overinflation_ramp_s[1]", ["finite number"]),
     (lambda c: {**c, "velocity_exponent": -1.0}, "velocity_exponent", [">= 0"]),
+    (lambda c: {**c, "velocity_exponent": 10**400}, "velocity_exponent", [">= 0"]),
+    (lambda c: {**c, "fill_constants": [8.0, float("nan"), 8.0]}, "fill_constants[1]", ["finite number"]),
     (lambda c: {**c, "fill": 1.0}, "fill", ["unknown field"]),
 ])
 def test_a_bad_cross_check_is_refused_in_one_line(tmp_path, edit, field, words):
