@@ -459,8 +459,9 @@ def run_sample(
     calibration = experiment.calibration
     ratio = (f"; c_r_over_c_d {calibration['value']:g} from {calibration['source']}"
              if calibration.get("value") is not None else "")
+    stages = "" if experiment.reefing is None else f"; {len(experiment.reefing.stages)} reefed stages"
     return (f"sample: {rows} cases of {experiment.name!r} ({experiment.method}, seed {experiment.seed}, "
-            f"{len(experiment.dispersed)} dispersed inputs{ratio}; {model_form_line(experiment.model_form)}) "
+            f"{len(experiment.dispersed)} dispersed inputs{ratio}{stages}; {model_form_line(experiment.model_form)}) "
             f"-> {out / 'cases.parquet'}")
 
 

@@ -38,14 +38,18 @@ Writes, atomically:
                       model_form_time_factor (with model_form; the reconstruction's
                       model_form_c_r_score, model_form_force_score and
                       model_form_chi2_weight too), outside_data_range and
-                      outside_data_inputs, and rtol, atol, t_max; units and the
+                      outside_data_inputs, and rtol, atol, t_max; with a reefing
+                      section (docs/reefing.md) per stage i the kernel's reef_radius_i and
+                      disreef_t_star_i (i = 1..3) and reefed_i_drag_area_ratio,
+                      reefed_i_disreef_time_s (as drawn), reefed_i_skipped; units and the
                       resolved experiment (JSON) in the Parquet metadata; row groups of
-                      65,536 cases.
+                      65,536 cases. A reefed experiment whose t_max leaves no room after
+                      the latest last disreef for the full opening is refused.
   DIR/experiment.json the resolved experiment: every default filled in, the calibration
                       values used, the model form (model_form: applied, scheme,
                       parachute_type, design_load_available, design_load_reason, the
                       distribution and its df, the held coefficients), the test-data
-                      ranges (data_domain), notes.
+                      ranges (data_domain), notes; the reefing section as written.
 The same experiment, n and seed give the same file.
 """
 
