@@ -329,13 +329,15 @@ stages:
         - pipeline/recording
         - pipeline/stats
       outs:
-        # recording.json describes the recording by its inputs. The .rrd is in DVC's cache
-        # too, so that `dvc checkout`, `dvc exp apply` and `dvc exp run --temp` bring the
-        # recording of the outputs beside it, never an older one. Its bytes differ between
-        # runs (Rerun's row ids carry the time): its hash in dvc.lock is the one line a
-        # clean clone's `dvc repro` does not reproduce.
+        # recording.json describes the recording by its inputs. The .rrd is a plain output
+        # (in git, as the metrics): `git checkout`, `dvc exp apply` and `dvc exp run --temp`
+        # bring the recording of the outputs beside it, never an older one. Its bytes differ
+        # between writes (Rerun's row ids carry the time), so only a change of its inputs
+        # may rewrite it: a clean clone's `dvc repro` finds it with its inputs unchanged and
+        # leaves it, and dvc.lock, as committed.
         - outputs/${item}/recording.json
-        - outputs/${item}/${item}.rrd
+        - outputs/${item}/${item}.rrd:
+            cache: false
 
   report:
     foreach: ${experiments}

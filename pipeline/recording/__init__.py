@@ -34,10 +34,12 @@ range and horizontal axis are set to its data, and a tab's entities are its own,
 tab opens on its data and the time cursor animates the canopy of the tab in view.
 
 An .rrd is never byte-identical between runs (row ids carry the wall-clock time): it is a
-leaf output that no stage should depend on. DVC keeps it in its cache beside the outputs
-it shows (so a checkout or ``dvc exp apply`` brings back the matching recording), and
-``recording.json`` (:func:`~pipeline.recording.write.recording_manifest`) describes it by
-its inputs, the same for the same inputs.
+leaf output that no stage should depend on. It is a plain DVC output, kept in git with
+the outputs it shows (so a checkout or ``dvc exp apply`` brings back the matching
+recording, and a clean clone's ``dvc repro``, whose inputs to it are unchanged, leaves it
+and ``dvc.lock`` as committed), and ``recording.json``
+(:func:`~pipeline.recording.write.recording_manifest`) describes it by its inputs, the
+same for the same inputs.
 """
 
 from __future__ import annotations

@@ -159,23 +159,13 @@ def test_interrupted_simulation_resumes_through_dvc_to_the_same_results(repo):
     assert "up to date" in _dvc(repo, "status").stdout
 
 
-def _lock_without_recordings(text: str) -> dict:
-    """dvc.lock with the hash and size of each .rrd taken out: a recording's bytes carry
-    the time it was written (dvc.yaml, stage record); every other output is deterministic."""
-    lock = yaml.safe_load(text)
-    for stage in lock["stages"].values():
-        for out in stage.get("outs", []):
-            if out["path"].endswith(".rrd"):
-                out.pop("md5", None), out.pop("size", None)
-    return lock
-
-
 def test_a_clean_clone_reproduces_the_committed_lock(clean_clone):
     """What a new user does: clone, dvc repro (nothing in the cache), then git status."""
+    # every output is deterministic but the .rrd, which is in git and left alone when its
+    # inputs are unchanged (dvc.yaml, stage record): nothing tracked may change
     changed = [line for line in clean_clone.status.splitlines() if line.strip()]
-    assert changed in ([], [" M dvc.lock"]), f"dvc repro changed tracked files:\n{clean_clone.status}"
+    assert changed == [], f"dvc repro changed tracked files:\n{clean_clone.status}\n{clean_clone.lock_diff}"
     committed = run_git(clean_clone.path, "show", "HEAD:dvc.lock")
-    now = (clean_clone.path / "dvc.lock").read_text()
-    assert _lock_without_recordings(now) == _lock_without_recordings(committed), clean_clone.lock_diff
+    assert (clean_clone.path / "dvc.lock").read_text() == committed, clean_clone.lock_diff
     assert "up to date" in clean_clone.dvc_status
     assert (clean_clone.path / "outputs" / NAME / f"{NAME}.rrd").exists()
