@@ -4,7 +4,7 @@
    source's ``import`` statements, those inside functions included) is covered by that
    stage's ``deps`` in ``dvc.yaml``: otherwise an edit to it leaves the stage's output
    stale while ``dvc status`` says all is up to date.
-2. Each layer imports only what its rule allows (README, "Map of the package").
+2. Each layer imports only what its rule allows (docs/architecture.md, "Map of the package").
 """
 
 from __future__ import annotations
@@ -292,9 +292,10 @@ def test_functions_stay_small_and_long_modules_are_named():
 
 # ------------------------------------------------------------- 4. the README's map
 def _readme_map() -> str:
-    text = (ROOT / "README.md").read_text()
-    start = text.index("## Map of the package")
-    end = text.index("\n## ", start + 1)
+    """The map of the package, room by room (docs/architecture.md, which the README names)."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    start = text.index("# Map of the package")
+    end = text.index("\n## ", start + 1) if "\n## " in text[start + 1:] else len(text)
     return text[start:end]
 
 
