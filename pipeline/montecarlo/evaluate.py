@@ -15,6 +15,7 @@ from pipeline.model.inputs import (
     DEFAULT_POST_INFLATION,
     MODEL_INPUTS,
     NUMERICS_INPUTS,
+    REEFED_RESULT_COLUMNS,
     REEFING_INPUTS,
 )
 from pipeline.physics.dimensional import dimensional_columns
@@ -72,7 +73,8 @@ def case_result_columns(cases: Columns, out: np.ndarray, status: np.ndarray,
     """The results of ``cases`` from the kernel's results and status codes (row by row,
     :func:`pipeline.model.api.run_kernel`), one array per column: case_id, status,
     status_reason (:func:`pipeline.model.results.status_reasons`, from the kernel's
-    parameter matrix ``params``, built from the cases when None), the model's results, their dimensional forms and the model-form factors applied to the
+    parameter matrix ``params``, built from the cases when None), the model's results (a
+    reefed experiment's stage columns only for cases with the stage inputs), their dimensional forms and the model-form factors applied to the
     loads (:func:`pipeline.physics.model_form.model_form_columns`), and the loads' opening
     and payload load factors (:func:`pipeline.physics.load_factors.load_factor_columns`)."""
     return model_api.as_text(case_result_labels(cases, out, status, params))
@@ -85,6 +87,8 @@ def case_result_labels(cases: Columns, out: np.ndarray, status: np.ndarray,
     if params is None:
         params = model_api.batch_parameters(model_columns(cases))
     labelled = model_api.result_label_columns(out, status)
+    if not any(name in cases for name in REEFING_INPUTS):  # an unreefed experiment's results stay as they were
+        labelled = {name: values for name, values in labelled.items() if name not in REEFED_RESULT_COLUMNS}
     columns: LabelledColumns = {"case_id": np.asarray(cases["case_id"], dtype=np.int64),
                                 "status": labelled.pop("status"),
                                 "status_reason": status_reasons(params, status, out), **labelled}

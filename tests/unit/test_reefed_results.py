@@ -144,3 +144,31 @@ def test_the_shipped_reefed_experiment_is_small_enough_and_a_power_of_two():
                                  comparison_path=None, model_form_path=None)
     assert experiment.n == 2**14 and experiment.method == "sobol"
     assert [s.skip_probability for s in experiment.reefing.stages] == [0.05, 0.0]
+
+
+@pytest.mark.parametrize("reefed", [True, False])
+def test_the_kernels_stage_columns_are_kept_only_for_a_reefed_experiments_cases(monkeypatch, reefed):
+    """A kernel that computes the stage columns for every case (no stage: status "none")
+    leaves an unreefed experiment's results as they were; a reefed one's get them and
+    their forms in units."""
+    from pipeline.model.labels import Labels
+    from pipeline.montecarlo import evaluate
+
+    kernel = {name: RESULTS[name].to_numpy() for name in RESULTS if name not in ("status", "peak_stage")}
+    kernel["status"] = Labels(np.zeros(2, dtype=np.int64), ("inflated",))
+    kernel["peak_stage"] = Labels(np.zeros(2, dtype=np.int64), ("full",))
+    for name in ("fx_peak", "t_fx_peak", "fx_at_inflation", "x_f_at_inflation", "velocity_ratio_at_inflation"):
+        kernel[name] = np.ones(2)
+    monkeypatch.setattr(evaluate.model_api, "result_label_columns", lambda out, status: dict(kernel))
+    monkeypatch.setattr(evaluate, "status_reasons", lambda params, status, out: np.array(["", ""], dtype=object))
+    cases = {"case_id": np.arange(2), **{c: CASES[c].to_numpy() for c in CASES},
+             "d0_m": np.full(2, 40.0), "c_d_table": np.full(2, 0.8), "forebody_mass_kg": np.full(2, 1000.0)}
+    if reefed:
+        cases.update({name: np.full(2, 0.3 if name.startswith("reef_") else 50.0) for name in REEFING_INPUTS})
+    columns = evaluate.case_result_labels(cases, np.empty((2, 0)), np.zeros(2, dtype=np.int64), params=np.empty((2, 0)))
+    stage_columns = [c for c in columns if c in REEFED_RESULT_COLUMNS or c in REEFED_DIMENSIONAL_RESULTS]
+    if reefed:
+        assert "reefed_2_line_tension_N" in stage_columns and "full_fx_peak" in stage_columns
+        np.testing.assert_allclose(columns["reefed_2_line_tension_N"], [500.0, 1000.0])
+    else:
+        assert stage_columns == []
