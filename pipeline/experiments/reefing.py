@@ -133,6 +133,20 @@ class ReefingSpec:
         return {"time_origin": self.time_origin, "stages": [s.to_dict() for s in self.stages],
                 "cross_check": None if self.cross_check is None else self.cross_check.to_dict()}
 
+    def dispersions(self) -> dict[str, dict[str, Any]]:
+        """The section's dispersions as the record's flat ``dispersions`` lists the others:
+        dotted path (``reefing.stages[i].<field>``) -> the distribution and its column in
+        cases.parquet (so the envelope's rank correlations and the report's inputs table
+        take them in)."""
+        out = {}
+        for i, stage in enumerate(self.stages):
+            specs = stage_field_specs(i)
+            for key in (ratio_field(stage), "disreef_time_s"):
+                value = getattr(stage, key)
+                if isinstance(value, Distribution):
+                    out[specs[key].path] = {**value.to_dict(), "column": specs[key].column}
+        return out
+
 
 def _plain(value: Field) -> Any:
     return value.to_dict() if isinstance(value, Distribution) else value

@@ -129,6 +129,8 @@ class Experiment:
         # the dispersed inputs in one place: dotted path -> distribution and its column
         out["dispersions"] = {path: {**self.inputs[path].to_dict(), "column": self.column(path)}
                               for path in self.dispersed}
+        if self.reefing is not None:  # the stages' own dispersions, beside the inputs'
+            out["dispersions"].update(self.reefing.dispersions())
         out["correlations"] = [list(c) for c in self.correlations]
         out["calibration"] = dict(self.calibration)
         out["model_form"] = dict(self.model_form)

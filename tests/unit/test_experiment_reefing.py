@@ -82,6 +82,11 @@ def test_the_shipped_section_parses_to_its_stages_and_is_recorded_as_written(tmp
     for got, given in zip(record["stages"], written["stages"]):
         assert got == given  # the dispersions as written, reference: kept
     assert set(record) == {"time_origin", "stages", "cross_check"}
+    listed = json.loads(experiment.to_json())["dispersions"]
+    assert listed["reefing.stages[1].disreef_time_s"] == {**written["stages"][1]["disreef_time_s"],
+                                                          "column": "reefed_2_disreef_time_s"}
+    assert [p for p in listed if p.startswith("reefing.")] == [
+        f"reefing.stages[{i}].{f}" for i in (0, 1) for f in ("drag_area_ratio", "disreef_time_s")]
 
 
 def test_an_experiment_without_the_section_has_none_and_no_record_key(tmp_path):
