@@ -24,6 +24,12 @@ Where the experiment record says ``design_load_available: false``, ``design_load
 null with the record's reason. Cases flagged outside the test data
 (``outside_data_range`` of cases.parquet) are counted over all cases and among those at
 or above the design load, the cases that set it.
+
+A reefed experiment (its results have ``reefed_1_status``) has no design load: the
+evidence carries to none of its stages
+(:data:`pipeline.stats.design_load.REEFED_NO_DESIGN_LOAD_REASON`); its envelope.json adds
+``stages``, ``peak_stage`` and ``skipped_share_of_highest``
+(:mod:`pipeline.montecarlo.stage_envelope`). An unreefed experiment's is as before.
 """
 
 from __future__ import annotations
@@ -58,6 +64,7 @@ from pipeline.stats.design_load import (
     DESIGN_LOAD_BASIS,
     DESIGN_LOAD_INFLATED_ONLY_STATISTIC,
     DESIGN_LOAD_STATISTIC,
+    REEFED_NO_DESIGN_LOAD_REASON,
     design_load_convergence,
     design_load_value,
 )
@@ -83,6 +90,9 @@ from pipeline.stats.keys import (
     N_CASES_KEY,
     NOT_APPLICABLE_KEY,
     OUTSIDE_AT_DESIGN_LOAD_KEY,
+    PEAK_STAGE_KEY,
+    SKIPPED_SHARE_KEY,
+    STAGES_KEY,
     STATUS_COUNTS_KEY,
     design_load_key,
     percentile_ci_key,
@@ -93,6 +103,7 @@ from pipeline.stats.keys import (
 from pipeline.stats.price_of_evidence import design_load_by_test_count
 from pipeline.stats.order_statistics import Sample, tolerance_upper_index, tolerance_upper_limit
 from pipeline.stats.sensitivity import rank_correlations
+from pipeline.montecarlo import stage_envelope
 
 #: The quantities of the envelope, with their units (``peak_force_model_N`` where the
 #: results have it: the model's peak force before its model-form factor).
@@ -142,12 +153,13 @@ def summarize_quantity(values: np.ndarray, status: np.ndarray, seed: int = 0,
     """
     s = np.asarray(status).astype(str).ravel()
     inflated = s == "inflated"
-    return _summarize_inflated(values_with_status(values, inflated), int((~inflated).sum()), seed, df)
+    return summarize_loaded(values_with_status(values, inflated), int((~inflated).sum()), seed, df)
 
 
-def _summarize_inflated(ok_values: np.ndarray, n_failed: int, seed: int, df: float) -> dict[str, Any]:
-    """:func:`summarize_quantity` of the inflated cases' values (finite), ``n_failed``
-    others: one sort of the values serves every order statistic."""
+def summarize_loaded(ok_values: np.ndarray, n_failed: int, seed: int = 0, df: float = math.inf) -> dict[str, Any]:
+    """:func:`summarize_quantity` of the values of the cases that gave one (finite),
+    ``n_failed`` others (counted as exceedances where the key says so): one sort of the
+    values serves every order statistic."""
     sample = Sample(ok_values)
     n = sample.size
     summary: dict[str, Any] = summarize(sample, n_failed=n_failed, factor_df=df)
@@ -212,6 +224,11 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
         ``design_load_convergence`` and ``plausibility``.
     """
     record = dict(model_form or {})
+    reefed = stage_envelope.is_reefed(results.columns)
+    if reefed:  # the evidence carries to no stage (pipeline.stats.design_load, Reefed openings)
+        given = record.get("design_load_reason") if record.get("design_load_available") is False else None
+        record.update(design_load_available=False,
+                      design_load_reason=REEFED_NO_DESIGN_LOAD_REASON + (f"; besides, {given}" if given else ""))
     applied = bool(record.get("applied")) and MODEL_FORM_COLUMN in results.columns
     status = results["status"]
     inflated = (status == "inflated").to_numpy(dtype=bool)
@@ -227,7 +244,7 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
             metrics[name] = {NOT_APPLICABLE_KEY: "dimensionless experiment: no R_p, V0 or q0"}
             continue
         df = factor_df(record, FACTORED[name]) if applied and _carries_factor(results, name) else math.inf
-        metrics[name] = _summarize_inflated(values_with_status(values, inflated), n_failed, seed, df)
+        metrics[name] = summarize_loaded(values_with_status(values, inflated), n_failed, seed, df)
         existence[name] = MOMENTS_EXIST_REASON if math.isinf(df) else NO_MOMENTS_REASON
     metrics[STATUS_COUNTS_KEY] = dict(sorted(status_counts(status).items()))
     metrics[N_CASES_KEY] = int(len(results))
@@ -258,6 +275,10 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
         metrics[PRICE_OF_EVIDENCE_KEY] = design_load_by_test_count(
             results["peak_force_model_N"].to_numpy(dtype=float), inflated, record, seed=seed)
     metrics[MOMENTS_EXISTENCE_KEY] = existence
+    if reefed:
+        metrics[STAGES_KEY] = stage_envelope.stage_metrics(results, seed=seed)
+        metrics[PEAK_STAGE_KEY] = stage_envelope.peak_stage_metrics(results)
+        metrics[SKIPPED_SHARE_KEY] = stage_envelope.skipped_share_of_highest(results, metrics[STAGES_KEY])
     return metrics
 
 
@@ -399,7 +420,8 @@ def sensitivity_table(cases: pd.DataFrame, results: pd.DataFrame, inputs: list[s
 
 
 #: The results columns the envelope reads (those a run has; the others are not read).
-ENVELOPE_COLUMNS = ("case_id", "status", *QUANTITIES, *FACTOR_COLUMNS.values())
+ENVELOPE_COLUMNS = ("case_id", "status", *QUANTITIES, *FACTOR_COLUMNS.values(),
+                    *stage_envelope.stage_result_columns())
 
 
 def load_run(out_dir: str | os.PathLike) -> tuple[pd.DataFrame, ExperimentRecord]:

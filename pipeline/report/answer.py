@@ -3,7 +3,8 @@
 The design load and its interval as newtons, g and C_x; the model-only load; the evidence
 it rests on (the type, its tests, the counts); the cases outside the test data; the figure
 of the peak-force distribution; and Knacke's handbook estimate beside it, as a
-cross-check (:mod:`pipeline.handbook.knacke`). Every number is read from envelope.json,
+cross-check (:mod:`pipeline.handbook.knacke`); for a reefed opening, the stage that governs
+(:func:`pipeline.report.stages.governing_stage_line`). Every number is read from envelope.json,
 experiment.json and the evidence files, or computed by the handbook module from the
 cases' inputs; the sections after this page give the detail.
 """
@@ -22,6 +23,7 @@ from pipeline.handbook.knacke import knacke_estimate
 from pipeline.outputs.folder import OutputFolder
 from pipeline.outputs.summary import as_float, design_load_of, format_sig, interval_text, markdown_table
 from pipeline.physics.load_factors import G0_M_S2
+from pipeline.report.stages import governing_stage_line
 from pipeline.stats.keys import (
     DESIGN_LOAD_REASON_KEY,
     FRACTION_OUTSIDE_KEY,
@@ -189,6 +191,9 @@ def answer_section(folder: OutputFolder, figs: Mapping[str, str], validation: Ma
     if quantity == "peak_force_N":
         out += [_load_table(env, statistic, handbook if handbook and "reason" not in handbook else None), ""]
     out += [_evidence_line(exp, env, validation), _outside_line(env)]
+    governing = governing_stage_line(env)  # a reefed opening only
+    if governing:
+        out.append(governing)
     out += _handbook_lines(handbook, env) if handbook is not None else [""]
     if "distribution" in figs:
         out += [f"![Peak force distribution](figures/{figs['distribution']})", "",

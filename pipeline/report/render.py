@@ -28,6 +28,7 @@ from pipeline.report.sections import (
     sensitivity_section,
     TABLE1_FIGURES_TYPE,
 )
+from pipeline.report.stages import stages_section
 from pipeline.report.tables import envelope_table
 
 __all__ = ["COMPARE_FIGURES", "read_calibration", "read_evidence", "render_report", "write_report"]
@@ -183,6 +184,7 @@ def render_report(
     out += evidence_section(exp, folder.envelope, evidence["model_form.json"], evidence["validation.json"])
     out += inputs_section(folder)
     out += _envelope_section(folder)
+    out += stages_section(folder)
     out += failures_section(folder)
     out += _figure_sections(folder, figs)
     out += sensitivity_section(folder, figs, sobol, sobol_path)

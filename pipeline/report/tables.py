@@ -34,7 +34,7 @@ _NOT_PARAMETERS = ("column", "unit", "path", "reference")
 #: What the inputs table prints for a dispersion without a ``reference`` (its source).
 NO_REFERENCE = "—"
 _SKIP_SECTIONS = {"name", "description", "kind", "source", "sampling", "numerics", "correlations",
-                  "calibration", "notes", "dispersions", "model_form", "data_domain"}
+                  "calibration", "notes", "dispersions", "model_form", "data_domain", "reefing"}
 _SUMMARY_ROWS = (("successful cases", "n"), ("failed cases", "n_failed"), ("failure fraction", "failure_fraction"),
                  ("mean", "mean"), ("standard deviation", "std"), ("minimum", "min"), ("maximum", "max"),
                  ("degrees of freedom of the model-form factor", "factor_df"),

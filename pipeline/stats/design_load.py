@@ -21,6 +21,13 @@ cases. Where N/4 or N/2 differs from N by more than :data:`CONVERGENCE_TOLERANCE
 run is too short for its tail; an order statistic's spread falls about as 1/sqrt(N), so
 about N (spread / tolerance)^2 cases would do.
 
+Reefed openings (docs/reefing.md): the model-form evidence was fitted on unreefed tests,
+each an opening from bag strip (r0) at line-stretch speed to full inflation. It carries to
+none of a reefed opening's stages (:data:`REEFED_STAGE_EVIDENCE`,
+:data:`FULL_STAGE_EVIDENCE`), so a reefed experiment has no design load, overall or per
+stage (:data:`REEFED_NO_DESIGN_LOAD_REASON`): its loads are the model's own, under the same
+statistic (``design_load_model_only_N``, and per stage in envelope.json's ``stages``).
+
 Plausibility (:data:`C_X_PLAUSIBLE_MAX`): Knacke's manual gives opening-load factors C_x
 up to about 1.8-2 for infinite-mass openings (the highest; finite-mass openings are
 lower) [1, Ch. 5]. A design load is a 99.865 %/90 % bound that includes the model's
@@ -52,6 +59,9 @@ __all__ = [
     "DESIGN_LOAD_CONTENT",
     "DESIGN_LOAD_STATISTIC",
     "DESIGN_LOAD_INFLATED_ONLY_STATISTIC",
+    "FULL_STAGE_EVIDENCE",
+    "REEFED_NO_DESIGN_LOAD_REASON",
+    "REEFED_STAGE_EVIDENCE",
     "CONVERGENCE_TOLERANCE",
     "C_X_PLAUSIBLE_MAX",
     "design_load_cases_required",
@@ -72,6 +82,21 @@ DESIGN_LOAD_STATISTIC = tolerance_key(100 * DESIGN_LOAD_CONTENT, 100 * DESIGN_LO
 DESIGN_LOAD_BASIS = ("one-sided upper tolerance limit by order statistics over every case run, each failed case "
                      "counted as a load above it (the conservative reading): at least 99.865 % (3 sigma) of "
                      "openings below it, with 90 % confidence")
+#: Why the model-form evidence does not carry to a reefed stage's peak.
+REEFED_STAGE_EVIDENCE = ("no design load for a reefed stage: the model-form evidence (the type's residuals or "
+                         "reconstructions) was fitted on unreefed openings, and no reefed test is in the test data, so "
+                         "the model's error for a canopy held by a reefing line is not known (the reefed model is not "
+                         "validated: docs/reefing.md); the stage's loads are the model's own")
+#: Why it does not carry to the full stage after the last disreef either.
+FULL_STAGE_EVIDENCE = ("no design load for the full stage after disreef: it is the unreefed model, but started from a "
+                       "reefed state (r_c = r_r at rest, at the speed the reefed stages left) where every test of the "
+                       "evidence starts from bag strip (r0) at line-stretch speed; no disreefed opening is in the test "
+                       "data, and the residuals cannot say how the model's error changes with that start, so the "
+                       "evidence does not carry; the stage's loads are the model's own")
+#: Why a reefed experiment has no overall design load.
+REEFED_NO_DESIGN_LOAD_REASON = ("a reefed opening: the model-form evidence, fitted on unreefed openings, carries to "
+                                "none of its stages (envelope.json's stages); the loads are the model's own "
+                                "(design_load_model_only_N, and per stage)")
 #: Largest relative difference of the design load at N/4 and N/2 cases from that at N [-].
 CONVERGENCE_TOLERANCE = 0.05
 #: A design load whose opening-load factor C_x exceeds this is flagged implausible [-]

@@ -28,7 +28,9 @@ statistic of the model's own peak force, ``design_load_model_only_quantity``) an
 ``outside_data_range_at_design_load`` (cases outside the test data's input ranges);
 ``design_load_inflated_only_N`` (the limit over the inflated cases alone),
 ``uncertainty_scheme``, ``design_load_convergence``, ``plausibility`` and
-``moments_existence`` (per quantity, why its moments are given or left out).
+``moments_existence`` (per quantity, why its moments are given or left out); for a reefed
+experiment only, ``stages``, ``peak_stage`` and ``skipped_share_of_highest``
+(:mod:`pipeline.montecarlo.stage_envelope`).
 
 A quantity with a model-form factor has no ``mean``, ``std`` or normal limits; it has
 ``mean_ln``, ``std_ln`` (of ln of the quantity, where they exist), ``factor_df`` and
@@ -65,6 +67,9 @@ __all__ = [
     "N_CASES_KEY",
     "NOT_APPLICABLE_KEY",
     "PARAMETRIC_MODELS",
+    "PEAK_STAGE_KEY",
+    "SKIPPED_SHARE_KEY",
+    "STAGES_KEY",
     "STATUS_COUNTS_KEY",
     "SummaryKey",
     "cases_required_key",
@@ -117,6 +122,11 @@ UNCERTAINTY_SCHEME_KEY = "uncertainty_scheme"
 CONVERGENCE_KEY = "design_load_convergence"
 #: The design load's opening-load and payload load factors, and the plausibility flag.
 PLAUSIBILITY_KEY = "plausibility"
+#: A reefed experiment's loads per stage (pipeline.montecarlo.stage_envelope), the stage that
+#: set each case's peak, and the cases with a skipped stage among the highest loads.
+STAGES_KEY = "stages"
+PEAK_STAGE_KEY = "peak_stage"
+SKIPPED_SHARE_KEY = "skipped_share_of_highest"
 #: The design load expected against the number of tests of the type (pipeline.stats.price_of_evidence).
 PRICE_OF_EVIDENCE_KEY = "price_of_evidence"
 
