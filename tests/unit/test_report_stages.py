@@ -1,0 +1,92 @@
+"""The report of a reefed opening: a section per stage, the governing stage on the first
+page, the staged drag-area cross-check; an unreefed report has none of them."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from pipeline.outputs.summary import format_sig
+from pipeline.report import write_report
+from pipeline.report.stages import CROSS_CHECK_LABEL, cross_check
+from tests.fixtures_envelope import write_envelope_fixture
+from tests.fixtures_reefed import REEFING, write_reefed_fixture
+
+
+@pytest.fixture(scope="module")
+def reefed(tmp_path_factory):
+    fx = write_reefed_fixture(tmp_path_factory.mktemp("reefed") / "r")
+    return fx, write_report(fx["dir"]).read_text()
+
+
+def _section(text: str, heading: str) -> str:
+    start = text.index(heading)
+    end = text.find("\n### ", start + len(heading))
+    return text[start:end if end > 0 else None]
+
+
+def test_a_section_per_present_stage_with_its_loads_status_counts_and_line_tension(reefed):
+    fx, text = reefed
+    stages = fx["envelope"]["stages"]
+    assert list(stages) == ["reefed_1", "reefed_2", "full"]
+    assert "`reefed_3`" not in text
+    for heading, label in (("### Reefed stage 1 (`reefed_1`)", "reefed_1"),
+                           ("### Reefed stage 2 (`reefed_2`)", "reefed_2"), ("### Full opening (`full`)", "full")):
+        part = _section(text, heading)
+        assert f"**Model only: {format_sig(stages[label]['design_load_model_only_N'])} N**" in part
+        assert "> **No design load**" in part
+        if label != "full":
+            assert "reefing-line tension, the model's own [N]" in part and "no test data" in part
+            assert "How the stage ended, per case" in part
+    # stage 1's constructed statuses: 60 skipped, 40 released before reached, the rest reached
+    part = _section(text, "### Reefed stage 1 (`reefed_1`)")
+    assert "| `skipped` | 60 |" in part and "| `released_before_reached` | 40 |" in part
+    assert "| `reached` | 3900 |" in part
+
+
+def test_the_skipped_share_and_the_governing_stage_are_stated(reefed):
+    fx, text = reefed
+    # the 60 skipped cases carry stage 2's highest loads, hence the whole history's: the top 1 % (40)
+    assert "40 cases, 40 with a skipped stage, a share of 1.00" in text
+    answer = text[:text.index("## Design load")]
+    assert "**Stage that governs: the reefed stage 2** (`reefed_2`)" in answer
+    assert fx["envelope"]["peak_stage"]["counts"] == {"full": 3940, "reefed_2": 60}
+
+
+def test_the_cross_check_is_labelled_and_on_the_median_case(reefed):
+    fx, text = reefed
+    part = _section(text, "### Cross-check: the staged drag-area model")
+    assert f"**{CROSS_CHECK_LABEL}**" in part
+    check = cross_check(fx["experiment"], fx["cases"])
+    nominal = check["nominal"]
+    assert nominal["velocity_m_s"] == pytest.approx(float(np.median(fx["cases"]["velocity_m_s"])))
+    assert nominal["full_drag_area_m2"] == pytest.approx(float(np.median(fx["cases"]["c_d"] * fx["cases"]["sp_m2"])))
+    # stage 1's nominal ratio is the median of its uniform(0.05, 0.07) dispersion
+    assert check["stages"]["reefed_1"]["drag_area_ratio"] == pytest.approx(0.06)
+    assert [s["status"] for s in check["stages"].values()] == ["reached"] * 3
+    for label, c in check["stages"].items():
+        assert f"| {format_sig(c['peak_drag_N'])} | {format_sig(c['peak_riser_force_N'])} |" in part
+        # the riser force is the forebody's share of the drag
+        mass = nominal["forebody_mass_kg"] + nominal["parachute_mass_kg"]
+        assert c["peak_riser_force_N"] == pytest.approx(c["peak_drag_N"] * nominal["forebody_mass_kg"] / mass)
+
+
+def test_no_cross_check_without_its_parameters_or_from_another_time_origin(reefed):
+    fx, _ = reefed
+    experiment = copy.deepcopy(fx["experiment"])
+    experiment["reefing"].pop("cross_check")
+    assert "no cross_check" in cross_check(experiment, fx["cases"])["reason"]
+    experiment = copy.deepcopy(fx["experiment"])
+    experiment["reefing"]["time_origin"] = "stage_start"
+    assert "time_origin" in cross_check(experiment, fx["cases"])["reason"]
+    experiment = copy.deepcopy(fx["experiment"])
+    experiment["reefing"]["cross_check"] = {**REEFING["cross_check"], "fill_constants": [8.0]}
+    assert "entries per list" in cross_check(experiment, fx["cases"])["reason"]
+
+
+def test_an_unreefed_report_has_no_stage_sections(tmp_path):
+    fx = write_envelope_fixture(tmp_path / "u", n=400, n_failed=0)
+    text = write_report(fx["dir"]).read_text()
+    assert "## Loads per stage" not in text and "Stage that governs" not in text and "Cross-check: the staged" not in text
