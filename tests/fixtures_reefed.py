@@ -78,6 +78,30 @@ def reefed_stage_columns(n: int, status: np.ndarray, rng: np.random.Generator, n
     return columns, {"skipped": skipped, "released": released, "f1": f1, "f2": f2, "full": full, "peak": peak}
 
 
+#: The fixture histories' stages on t / t_i: (stage code, start, reached, release, r_r).
+HISTORY_STAGES = ((1, 0.0, 0.1, 0.3, 0.245), (2, 0.3, 0.4, 0.6, 0.469))
+
+
+def reefed_histories(histories: pd.DataFrame) -> pd.DataFrame:
+    """The fixture's histories as reefed ones: r_c rises to each stage's r_r, is held there
+    (phase 2) until the release, then the full opening rises to 1 (``stage`` 0)."""
+    h = histories.copy()
+    s = h["t_normalized"].to_numpy(dtype=float)
+    r_c, stage, phase = np.empty_like(s), np.zeros(s.size, dtype=np.int64), np.zeros(s.size, dtype=np.int64)
+    start_r = 0.2
+    for code, start, reached, release, r_r in HISTORY_STAGES:
+        inside = (s >= start) & (s < release)
+        rising = inside & (s < reached)
+        r_c[rising] = start_r + (r_r - start_r) * (s[rising] - start) / (reached - start)
+        r_c[inside & ~rising] = r_r
+        stage[inside], phase[inside & ~rising] = code, 2
+        start_r = r_r
+    last = s >= HISTORY_STAGES[-1][3]
+    r_c[last] = start_r + (1.0 - start_r) * (s[last] - HISTORY_STAGES[-1][3]) / (1.0 - HISTORY_STAGES[-1][3])
+    h["r_c"], h["stage"], h["phase"] = r_c, stage, phase
+    return h
+
+
 def write_reefed_fixture(out_dir: str | Path, n: int = 4000, seed: int = 3, n_skipped: int = 60,
                          n_released: int = 40, **kwargs) -> dict:
     """Write the reefed output folder DIR; return what went in (as
@@ -99,9 +123,12 @@ def write_reefed_fixture(out_dir: str | Path, n: int = 4000, seed: int = 3, n_sk
     experiment["reefing"] = REEFING
     (d / "experiment.json").write_text(json.dumps(experiment, indent=2))
     _write_results(d, results)
+    histories = reefed_histories(fx["histories"])
+    histories.to_parquet(d / "histories.parquet", index=False)
     envelope = envelope_metrics(results, seed=seed)
     inputs = [spec["column"] for spec in experiment["dispersions"].values()]
     write_envelope_files(d, envelope, fx["bands"], convergence_table(results),
                          sensitivity_table(cases, results, inputs))
     return {**fx, "envelope": envelope, "results": results, "cases": cases, "stage_inputs": built,
+            "histories": histories,
             "experiment": experiment}

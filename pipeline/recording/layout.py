@@ -137,7 +137,7 @@ def _plot(origin: str, name: str, extent: tuple[int, int] | None, legend: str | 
 def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
               extents: Mapping[str, tuple[int, int]] | None = None,
               band_ranges: Mapping[str, tuple[float, float]] | None = None, active_tab: int = 0,
-              factored: str | None = None):
+              factored: str | None = None, reefed: bool = False):
     """The default layout: a tab per axis (bands, histories, r_c, canopy) beside the summary.
 
     Parameters
@@ -160,6 +160,9 @@ def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
         The quantity of the bands of the force with the model form that the recording
         holds (``force_factored_N``, or its log10): a view of them, against the design
         load, beside the model's over time and over t / t_i; None: none.
+    reefed : bool
+        A reefed opening: the canopy view also shows the reefed radii
+        (``canopy/reefed/**``, :func:`pipeline.recording.write.write_recording`).
 
     Returns
     -------
@@ -186,7 +189,7 @@ def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
                 _plot(f"histories/{axis.name}/r_c", view_title("r_c", "histories (red: highest)", axis), extent, legend=None),
                 rrb.Spatial2DView(origin="canopy", name=f"canopy, highest-load case [{length_unit}], at the cursor",
                                   contents=[f"+ $origin/{axis.name}/**", "+ $origin/full_inflation/**",
-                                            "+ $origin/forebody/**"],
+                                            "+ $origin/forebody/**", *(["+ $origin/reefed/**"] if reefed else [])],
                                   visual_bounds=_bounds(x0, scale)),
             ),
             name=f"over {axis.title} (x = {axis.label})",

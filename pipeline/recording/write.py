@@ -267,6 +267,98 @@ def _log_canopy(rec, case: pd.DataFrame) -> None:
             static=True)
 
 
+#: Colour of the stage marks (their starts on the r_c views, the reefed radii on the canopy).
+_STAGE_COLOR = (80, 200, 120, 255)
+
+
+def is_reefed_history(case: pd.DataFrame) -> bool:
+    """Whether a history is a reefed opening's: it has a ``stage`` column with a reefed stage
+    (1..3) somewhere (an unreefed history's ``stage`` is 0 throughout, or absent)."""
+    return "stage" in case and bool((case["stage"].to_numpy() != 0).any())
+
+
+def stage_starts(case: pd.DataFrame) -> list[tuple[int, int]]:
+    """(row, stage code) of each stage's first point in a history sorted by ``t``: the
+    first row, then every row whose ``stage`` differs from the one before (a release)."""
+    code = case["stage"].to_numpy().astype(int)
+    rows = [0, *(int(i) for i in np.flatnonzero(code[1:] != code[:-1]) + 1)] if code.size else []
+    return [(r, int(code[r])) for r in rows]
+
+
+def _stage_label(code: int) -> str:
+    return "full opening" if code == 0 else f"reefed stage {code}"
+
+
+def reefed_radii(case: pd.DataFrame) -> dict[int, float]:
+    """Reefed stage code -> r_r of a history: r_c where the line held it (``phase`` 2)."""
+    if "phase" not in case:
+        return {}
+    held = case[(case["phase"].to_numpy() == 2) & (case["stage"].to_numpy() != 0)]
+    return {int(k): float(f["r_c"].median()) for k, f in held.groupby("stage")}
+
+
+def _log_stages(rec, case: pd.DataFrame) -> list[str]:
+    """The stages of a reefed history on every axis: a mark at each stage's start on the
+    r_c view, the ``stage`` code as a series, a text log line per start; and the reefed
+    radii drawn on the canopy (the animated canopy shows the reefed radius itself)."""
+    import rerun as rr
+
+    case = case.sort_values("t")
+    starts = stage_starts(case)
+    rows = np.array([r for r, _ in starts], dtype=int)
+    r_c = case["r_c"].to_numpy(dtype=float)
+    paths = []
+    for name, x in _axis_x(case).items():
+        mark = f"histories/{name}/r_c/stage_starts"
+        rec.log(mark, rr.SeriesPoints(colors=[_STAGE_COLOR], names=["stage starts (highest-load case)"],
+                                      markers=["diamond"], marker_sizes=[6.0]), static=True)
+        _send_series(rec, mark, x[rows], r_c[rows])
+        code = f"stages/{name}/stage"
+        rec.log(code, rr.SeriesLines(colors=[_STAGE_COLOR], names=["stage (0 full, i reefed stage i)"], widths=[1.5]),
+                static=True)
+        _send_series(rec, code, x, case["stage"].to_numpy(dtype=float))
+        log = f"stages/{name}/log"
+        for row, stage in starts:
+            rec.set_time(TIMELINE, sequence=int(x[row]))
+            rec.log(log, rr.TextLog(f"{_stage_label(stage)} starts (highest-load case, t* = {case['t'].iloc[row]:.4g})"))
+        rec.reset_time()
+        paths += [mark, code, log]
+    x0, scale, _ = _canopy_frame(case)
+    for stage, r_r in sorted(reefed_radii(case).items()):
+        try:
+            shape = canopy_outline(r_r, x0, x_f=0.0, scale=scale)
+        except InputError:  # a radius past the model's geometry: nothing to draw
+            continue
+        path = f"canopy/reefed/stage_{stage}"
+        rec.log(path, rr.LineStrips2D([shape["line_upper"], shape["line_lower"], shape["cap"]],
+                                      colors=[(*_STAGE_COLOR[:3], 140)], radii=[0.008 * scale],
+                                      labels=[f"reefed stage {stage}: r_r = {r_r:.3g}"]), static=True)
+        paths.append(path)
+    return paths
+
+
+def stages_text(envelope: Mapping) -> str:
+    """The loads per stage (Markdown) of a reefed envelope, for the summary panel; "" unreefed."""
+    from pipeline.outputs.summary import format_sig, markdown_table
+
+    stages = envelope.get("stages")
+    if not isinstance(stages, Mapping):
+        return ""
+    rows = []
+    for label, entry in stages.items():
+        force = entry.get("peak_force") or {}
+        line = (entry.get("line_tension") or {}).get("summary") or {}
+        rows.append([label, format_sig(entry.get("design_load_model_only_N")),
+                     format_sig((force.get("summary") or {}).get("p99_865")), format_sig(line.get("p99_865"))])
+    governing = (envelope.get("peak_stage") or {}).get("governing_stage")
+    return ("Loads per stage, the model's own (no design load: the unreefed evidence carries to no stage; "
+            "envelope.json's `stages`). Units as envelope.json's (N, or f_x for a dimensionless experiment).\n\n"
+            + markdown_table(["stage", "model-only limit", "P99.865", "line tension P99.865 (model's own)"], rows)
+            + f"\n\nStage that governs: {governing or 'none named (envelope.json peak_stage)'}. The green "
+            "diamonds on the r_c views mark the highest-load case's stage starts; the green outlines on the "
+            "canopy are its reefed radii.")
+
+
 def bands_text(factored: bool, log10: bool = False) -> str:
     """Which band is which (Markdown), for the summary panel."""
     model, with_form = (BAND_QUANTITY_LABELS[q] for q in ("force_N", "force_factored_N"))
@@ -307,6 +399,9 @@ def summary_text(experiment: Mapping, envelope: Mapping, factored: bool = False,
         Markdown.
     """
     text = summary_markdown(experiment, envelope).rstrip()
+    stages = stages_text(envelope)
+    if stages:
+        text += f"\n\n## Stages\n\n{stages}"
     scales = "; ".join(f"over {a.title}: x = {a.label}" for a in AXES)
     return (f"{text}\n\n## Bands\n\n{bands_text(factored, log10)}\n\n"
             f"## Axes\n\nEvery tab plots against the timeline `{TIMELINE}`, at its own scale "
@@ -367,7 +462,8 @@ def write_recording(out_dir: str | os.PathLike, name: str | None = None, active_
             ranges[key] = (low, max(high, math.log10(design) if log10 else design))
     layout = blueprint(x0, scale, metres, extents=axis_extents(folder.bands, histories),
                        band_ranges=ranges, active_tab=active_tab,
-                       factored=LOG10_FACTORED_QUANTITY if log10 else FACTORED_QUANTITY if factored else None)
+                       factored=LOG10_FACTORED_QUANTITY if log10 else FACTORED_QUANTITY if factored else None,
+                       reefed=is_reefed_history(top))
     with io.atomic_path(target) as staged:
         rec = rr.RecordingStream(APP_ID, recording_id=recording_id(folder.experiment))
         rec.save(staged, default_blueprint=layout)
@@ -377,6 +473,8 @@ def write_recording(out_dir: str | os.PathLike, name: str | None = None, active_
                                                media_type=rr.MediaType.MARKDOWN), static=True)
             entities = [*_log_bands(rec, bands, design), *_log_histories(rec, histories, highest)]
             _log_canopy(rec, top)
+            if is_reefed_history(top):
+                entities += _log_stages(rec, top)
             rec.flush()
         finally:
             rec.disconnect()
