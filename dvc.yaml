@@ -356,6 +356,8 @@ stages:
         - metrics/model_form.json           # the evidence section: the type's tests and law
         - metrics/validation.json           # the type's held-out tests
         - outputs/compare
+        - data/coefficients/reefing_ratio.csv        # a reefed stage's reefing ratio, for the cross-check
+        - data/coefficients/reefing_ratio.meta.yaml
         # the stage's import closure (tests/unit/test_architecture.py holds it)
         - pipeline/__init__.py
         - pipeline/__main__.py
@@ -370,6 +372,7 @@ stages:
         - pipeline/experiments
         - pipeline/handbook/__init__.py
         - pipeline/handbook/knacke.py
+        - pipeline/handbook/staged_drag_area.py  # the reefed stages' cross-check
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics
