@@ -21,7 +21,10 @@ DIR/cases.parquet and DIR/experiment.json, and writes:
                         failures counted as exceedances; status_counts; design_load_N
                         (always tl_99_865_90 of peak_force_N; null, with design_load_reason,
                         when too few cases inflated for it) and its basis. Key grammar:
-                        pipeline/stats/keys.py.
+                        pipeline/stats/keys.py. A reefed experiment (results with
+                        reefed_1_status): no design load (the unreefed evidence carries
+                        to no stage), and stages, peak_stage, skipped_share_of_highest
+                        (docs/outputs.md)
   DIR/metrics.json      DVC metrics: the design loads, the percentiles of the loads and
                         the inflation time, the design load's C_x and g (the selection of
                         envelope.json that runs are compared by: pipeline/outputs/metrics.py)

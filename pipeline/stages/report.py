@@ -19,7 +19,8 @@ fig6_*.png, copied into DIR/figures).
 Writes, atomically: DIR/report.md (design load first; inputs and dispersions; the envelope
 table with every number as in envelope.json to 4 significant figures; failed cases;
 figures of the peak force distribution, force-history bands, sensitivity, convergence;
-the model against the paper's Table 1) and DIR/figures/*.png.
+the model against the paper's Table 1; for a reefed experiment the loads per stage and the
+staged drag-area cross-check) and DIR/figures/*.png.
 """
 
 
