@@ -19,6 +19,7 @@ from pipeline.stats.keys import (
     FRACTION_OUTSIDE_KEY,
     N_CASES_KEY,
     PLAUSIBILITY_KEY,
+    STAGES_KEY,
     percentile_key,
 )
 
@@ -35,6 +36,9 @@ PERCENTILES: tuple[float, ...] = (50.0, 99.0, 99.865)
 QUANTITY_KEYS: tuple[str, ...] = ("n_failed",)
 #: Keys of ``plausibility``: the design load as C_x and as g on the payload.
 PLAUSIBILITY_KEYS: tuple[str, ...] = ("design_opening_load_factor", "design_payload_load_factor")
+#: A reefed experiment's stages (envelope.json's ``stages``): per stage its model-only
+#: limit, and the percentiles of its peak force and line tension (``summary``).
+STAGE_LOADS: tuple[str, ...] = ("peak_force", "line_tension")
 
 
 def headline_metrics(envelope: Mapping[str, Any]) -> dict[str, Any]:
@@ -48,8 +52,10 @@ def headline_metrics(envelope: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict : the top-level keys of :data:`TOP_LEVEL_KEYS`; per quantity of
         :data:`QUANTITIES` its percentiles of :data:`PERCENTILES` and :data:`QUANTITY_KEYS`;
-        ``plausibility`` with :data:`PLAUSIBILITY_KEYS`; each under its key path in
-        ``envelope.json``, absent keys left out.
+        ``plausibility`` with :data:`PLAUSIBILITY_KEYS`; for a reefed experiment ``stages``
+        (per stage its ``design_load_model_only_N`` and the percentiles of
+        :data:`STAGE_LOADS`); each under its key path in ``envelope.json``, absent keys left
+        out.
     """
     selected: dict[str, Any] = {k: envelope[k] for k in TOP_LEVEL_KEYS if k in envelope}
     wanted = [percentile_key(p) for p in PERCENTILES] + list(QUANTITY_KEYS)
@@ -62,4 +68,13 @@ def headline_metrics(envelope: Mapping[str, Any]) -> dict[str, Any]:
     plausibility = envelope.get(PLAUSIBILITY_KEY)
     if isinstance(plausibility, Mapping):
         selected[PLAUSIBILITY_KEY] = {k: plausibility[k] for k in PLAUSIBILITY_KEYS if k in plausibility}
+    stages = envelope.get(STAGES_KEY)
+    if isinstance(stages, Mapping):  # a reefed experiment only
+        percentiles = [percentile_key(p) for p in PERCENTILES]
+        selected[STAGES_KEY] = {
+            label: {DESIGN_LOAD_MODEL_ONLY_KEY: entry.get(DESIGN_LOAD_MODEL_ONLY_KEY),
+                    **{load: {"summary": {k: entry[load]["summary"][k] for k in percentiles
+                                          if k in entry[load].get("summary", {})}}
+                       for load in STAGE_LOADS if isinstance(entry.get(load), Mapping)}}
+            for label, entry in stages.items()}
     return selected

@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from pipeline.outputs.summary import format_sig, interval_text, markdown_table
+from pipeline.stats.keys import STAGES_KEY
 
 #: What each scheme does, in one sentence.
 SCHEME_TEXT = {
@@ -143,6 +144,9 @@ def evidence_section(experiment: Mapping, envelope: Mapping | None, model_form: 
     scheme = record.get("scheme")
     out += [f"Parachute type: {kind.replace('_', ' ')}. Uncertainty scheme: `{scheme}`: "
             f"{SCHEME_TEXT.get(scheme, '')}.", ""]
+    if isinstance((envelope or {}).get(STAGES_KEY), Mapping):  # a reefed opening
+        out += ["For this reefed opening the evidence below, fitted on unreefed openings, carries to none of its "
+                "stages ([Loads per stage](#loads-per-stage)): it is that of the type, not of these loads.", ""]
     evidence = ((model_form or {}).get("types") or {}).get(kind)
     if evidence is None:
         out += [f"No test evidence of {kind.replace('_', ' ')} was read (`metrics/model_form.json`).", ""]

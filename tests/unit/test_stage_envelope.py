@@ -205,3 +205,21 @@ def test_an_unreefed_envelope_has_none_of_the_stage_keys():
     k = textbook_rank(3000)
     assert m["design_load_N"] == float(np.sort(unreefed["peak_force_N"].to_numpy())[k - 1])
     assert math.isfinite(m["design_load_N"])
+
+
+def test_the_headline_metrics_copy_each_stage_under_its_key_path():
+    from pipeline.outputs.metrics import headline_metrics
+
+    r, _ = results_table(n=2000)
+    m = envelope_metrics(r)
+    selected = headline_metrics(m)["stages"]
+    assert list(selected) == list(m["stages"])
+    for label, entry in selected.items():
+        assert entry["design_load_model_only_N"] == m["stages"][label]["design_load_model_only_N"]
+        for load in ("peak_force", "line_tension"):
+            if load in m["stages"][label]:
+                for key, value in entry[load]["summary"].items():
+                    assert value == m["stages"][label][load]["summary"][key]
+                assert set(entry[load]["summary"]) == {"p50", "p99", "p99_865"}
+    unreefed = r[[c for c in r.columns if not c.startswith(("reefed_", "full_")) and c != "peak_stage"]]
+    assert "stages" not in headline_metrics(envelope_metrics(unreefed))
