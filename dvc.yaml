@@ -372,7 +372,7 @@ stages:
         - pipeline/experiments
         - pipeline/handbook/__init__.py
         - pipeline/handbook/knacke.py
-        - pipeline/handbook/staged_drag_area.py  # the reefed stages' cross-check
+        - pipeline/handbook/staged_drag_area.py   # the reefed experiment's cross-check
         - pipeline/model
         - pipeline/outputs
         - pipeline/physics

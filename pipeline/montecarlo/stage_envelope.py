@@ -103,7 +103,7 @@ def stage_columns(label: str) -> dict[str, str]:
 def stage_result_columns() -> tuple[str, ...]:
     """Every results column the stage envelope may read (those a run has are read)."""
     names = [c for label in STAGE_LABELS for c in stage_columns(label).values()]
-    return tuple(dict.fromkeys([*names, "peak_stage", "full_t_start"]))
+    return tuple(dict.fromkeys([*names, "peak_stage"]))
 
 
 def is_reefed(columns) -> bool:
@@ -253,16 +253,6 @@ def _model_load(results: pd.DataFrame, inflated: np.ndarray) -> tuple[str, np.nd
     return None
 
 
-def _skipped_any(results: pd.DataFrame) -> np.ndarray:
-    """Whether each case skipped some reefed stage (its status ``skipped``)."""
-    out = np.zeros(len(results), dtype=bool)
-    for i in range(1, REEFED_STAGES_MAX + 1):
-        column = stage_columns(f"reefed_{i}")["status"]
-        if column in results:
-            out |= results[column].astype(str).to_numpy() == "skipped"
-    return out
-
-
 def _skipped_before(results: pd.DataFrame, label: str) -> np.ndarray:
     """Whether each case skipped a reefed stage before ``label`` (all reefed ones for full)."""
     last = REEFED_STAGES_MAX + 1 if label == FULL_STAGE else int(label.rsplit("_", 1)[1])
@@ -335,7 +325,7 @@ def skipped_share_of_highest(results: pd.DataFrame, stages: Mapping[str, Any]) -
         out["overall"] = {"reason": "no inflated case has a load"}
     else:
         name, load = found
-        flagged = _skipped_any(results)[inflated]
+        flagged = _skipped_before(results, FULL_STAGE)[inflated]  # any reefed stage
         out["overall"] = {"quantity": name, "population": "the inflated cases' whole-history peak, the model's own",
                           **{percentile_key(q): share_entry(load[inflated], flagged, q) for q in SHARE_LEVELS}}
     for label, entry in stages.items():
