@@ -90,3 +90,32 @@ def test_an_unreefed_report_has_no_stage_sections(tmp_path):
     fx = write_envelope_fixture(tmp_path / "u", n=400, n_failed=0)
     text = write_report(fx["dir"]).read_text()
     assert "## Loads per stage" not in text and "Stage that governs" not in text and "Cross-check: the staged" not in text
+
+
+def test_the_cross_check_wires_the_stages_as_docs_reefing_md_does():
+    """docs/reefing.md's illustration calls the staged drag-area model by hand on the
+    Orion-class ringsail (35.4 m, 3000 + 110 kg, 70 m/s at 3 km, 70 deg, C_D0 0.82, stages
+    0.06 and 0.22 released at 10 and 16 s) and tabulates 107.6 kN at 0.99 s, 50.5 kN at
+    11.37 s and 35.6 kN at 17.54 s; the report's wiring from experiment.json and the cases
+    gives the same."""
+    import math
+
+    import pandas as pd
+
+    d0, cd0 = 35.4, 0.82
+    rp = 0.35 * d0
+    cases = pd.DataFrame({"d0_m": [d0] * 3, "forebody_mass_kg": 3000.0, "parachute_mass_kg": 110.0,
+                          "velocity_m_s": 70.0, "altitude_m": 3000.0, "trajectory_angle_deg": 70.0,
+                          "c_d": cd0 / (4 * 0.35**2), "sp_m2": math.pi * rp**2})
+    experiment = {"parachute": {"type": "ringsail"}, "reefing": {
+        "time_origin": "line_stretch",
+        "stages": [{"drag_area_ratio": {"dist": "uniform", "low": 0.05, "high": 0.07},
+                    "disreef_time_s": {"dist": "truncated_normal", "mu": 10.0, "sigma": 0.2, "low": 9.4, "high": 10.6},
+                    "skip_probability": 0.05},
+                   {"drag_area_ratio": 0.22, "disreef_time_s": 16.0, "skip_probability": 0.0}],
+        "cross_check": REEFING["cross_check"]}}
+    check = cross_check(experiment, cases)["stages"]
+    documented = {"reefed_1": (107.6e3, 0.99), "reefed_2": (50.5e3, 11.37), "full": (35.6e3, 17.54)}
+    for label, (force, time) in documented.items():
+        assert check[label]["peak_drag_N"] == pytest.approx(force, abs=0.05e3)
+        assert check[label]["time_of_peak_s"] == pytest.approx(time, abs=0.005)
