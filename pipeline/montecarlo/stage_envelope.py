@@ -48,6 +48,7 @@ from pipeline.stats.design_load import (
     REEFED_STAGE_EVIDENCE,
     design_load_value,
 )
+from pipeline.stats.envelope import DEFAULT_PERCENTILES
 from pipeline.stats.keys import PARAMETRIC_MODELS, STATUS_COUNTS_KEY, parse_key, percentile_key
 from pipeline.stats.status import status_counts, values_with_status
 
@@ -177,6 +178,11 @@ def _loads_entry(results: pd.DataFrame, loaded: np.ndarray, exceed: np.ndarray,
                 "reason": f"no case gives a finite {what} ({' or '.join(c for c, _ in columns)} absent or NaN)"}
     name, unit = found
     values = values_with_status(results[name].to_numpy(dtype=float), loaded, ok=f"{what} ({name})")
+    if not limit:  # where the peak falls: its percentiles (a time is no load: no limit, no interval)
+        x = np.sort(values)
+        where = {"n": int(x.size), "min": float(x[0]) if x.size else None, "max": float(x[-1]) if x.size else None}
+        where.update({percentile_key(q): float(np.percentile(x, q)) if x.size else None for q in DEFAULT_PERCENTILES})
+        return {"quantity": name, "unit": unit, "summary": where}
     entry: dict[str, Any] = {"quantity": name, "unit": unit, "summary": _summary(values, n_exceed, seed)}
     if limit:
         value, reason = design_load_value(values, n_exceed)
@@ -222,9 +228,6 @@ def stage_metrics(results: pd.DataFrame, seed: int = 0) -> dict[str, Any]:
                              f"{label} peak force")
         time = _loads_entry(results, loaded, exceed, ((cols["time_of_peak_s"], "s"), (cols["t_fx_peak"], "1")),
                             seed, f"{label} time of peak", limit=False)
-        if "summary" in time:  # where the peak falls: its percentiles (a time is no load: no limit)
-            time["summary"] = {k: v for k, v in time["summary"].items()
-                               if k in ("n", "min", "max") or getattr(parse_key(k), "kind", None) == "percentile"}
         evidence = FULL_STAGE_EVIDENCE if label == FULL_STAGE else REEFED_STAGE_EVIDENCE
         limit = force.get("model_only_limit")
         reason = evidence + ("" if limit is not None else
