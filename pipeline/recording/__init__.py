@@ -17,6 +17,10 @@
   metres in a frame moving with the forebody (flight to +x), so that scrubbing the
   timeline animates the inflation; ``canopy/full_inflation`` and ``canopy/forebody`` are
   static references;
+- a reefed opening only: ``histories/<axis>/r_c/stage_starts`` (the highest-load case's
+  stage starts, on the r_c views), ``stages/<axis>/stage`` (its stage code: 0 full, i
+  reefed stage i), ``stages/<axis>/log`` (a text line per start) and
+  ``canopy/reefed/stage_<i>`` (its reefed radii, on the canopy view);
 - ``summary``: a Markdown text document (the experiment, the design load, the envelope,
   how to read the axes).
 

@@ -8,6 +8,8 @@ An output folder DIR holds what the Monte Carlo stages wrote (``experiment.json`
 - :mod:`pipeline.report.tables`: the inputs and the envelope table (one row per
   envelope.json key);
 - :mod:`pipeline.report.sections`: the report's sections as Markdown;
+- :mod:`pipeline.report.stages`: a reefed opening's loads per stage and the staged
+  drag-area cross-check;
 - :mod:`pipeline.report.figures`: the figures;
 - :mod:`pipeline.report.render`: the whole text and the writing.
 
