@@ -25,8 +25,8 @@ null with the record's reason. Cases flagged outside the test data
 (``outside_data_range`` of cases.parquet) are counted over all cases and among those at
 or above the design load, the cases that set it.
 
-A reefed experiment (its results have ``reefed_1_status``) has no design load: the
-evidence carries to none of its stages
+A reefed experiment (a case of its results has a ``reefed_1_status`` other than ``none``)
+has no design load: the evidence carries to none of its stages
 (:data:`pipeline.stats.design_load.REEFED_NO_DESIGN_LOAD_REASON`); its envelope.json adds
 ``stages``, ``peak_stage`` and ``skipped_share_of_highest``
 (:mod:`pipeline.montecarlo.stage_envelope`). An unreefed experiment's is as before.
@@ -224,7 +224,7 @@ def envelope_metrics(results: pd.DataFrame, seed: int = 0,
         ``design_load_convergence`` and ``plausibility``.
     """
     record = dict(model_form or {})
-    reefed = stage_envelope.is_reefed(results.columns)
+    reefed = stage_envelope.is_reefed(results)
     if reefed:  # the evidence carries to no stage (pipeline.stats.design_load, Reefed openings)
         given = record.get("design_load_reason") if record.get("design_load_available") is False else None
         record.update(design_load_available=False,

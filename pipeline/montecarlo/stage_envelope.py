@@ -1,8 +1,9 @@
 """The loads per stage of a reefed opening: envelope.json's ``stages``, ``peak_stage`` and
 ``skipped_share_of_highest`` (docs/reefing.md, docs/outputs.md).
 
-A reefed experiment is told from its results: it has ``reefed_1_status`` (the results
-writer keeps the stage columns only where some case has a stage). Its stages are the
+A reefed experiment is told from its results: it has ``reefed_1_status`` with a status
+other than ``none`` in some case (the results writer keeps the stage columns only where
+some case has a stage). Its stages are the
 reefed ones present (a status other than ``none`` in some case) and the full opening,
 keyed by :data:`pipeline.model.inputs.STAGE_LABELS`.
 
@@ -107,9 +108,12 @@ def stage_result_columns() -> tuple[str, ...]:
     return tuple(dict.fromkeys([*names, "peak_stage"]))
 
 
-def is_reefed(columns) -> bool:
-    """Whether results with these columns are a reefed experiment's (``reefed_1_status``)."""
-    return stage_columns("reefed_1")["status"] in set(columns)
+def is_reefed(results: pd.DataFrame) -> bool:
+    """Whether results are a reefed experiment's: ``reefed_1_status`` is there and some case
+    has a first stage (a status other than ``none``; a writer that kept the column for an
+    unreefed run leaves the run unreefed)."""
+    column = stage_columns("reefed_1")["status"]
+    return column in results and bool((results[column].astype(str) != "none").any())
 
 
 def reefed_stages_present(results: pd.DataFrame) -> list[str]:

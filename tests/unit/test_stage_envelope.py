@@ -199,7 +199,7 @@ def test_a_dimensionless_reefed_experiment_states_f_x():
 def test_an_unreefed_envelope_has_none_of_the_stage_keys():
     r, _ = results_table()
     unreefed = r[[c for c in r.columns if not c.startswith(("reefed_", "full_")) and c != "peak_stage"]]
-    assert not is_reefed(unreefed.columns)
+    assert not is_reefed(unreefed)
     m = envelope_metrics(unreefed)
     assert not {"stages", "peak_stage", "skipped_share_of_highest"} & set(m)
     k = textbook_rank(3000)
@@ -223,3 +223,11 @@ def test_the_headline_metrics_copy_each_stage_under_its_key_path():
                 assert set(entry[load]["summary"]) == {"p50", "p99", "p99_865"}
     unreefed = r[[c for c in r.columns if not c.startswith(("reefed_", "full_")) and c != "peak_stage"]]
     assert "stages" not in headline_metrics(envelope_metrics(unreefed))
+
+
+def test_stage_columns_kept_with_no_stage_leave_the_envelope_unreefed():
+    r, _ = results_table()
+    unreefed = r[[c for c in r.columns if not c.startswith(("reefed_", "full_")) and c != "peak_stage"]]
+    kept = unreefed.assign(reefed_1_status="none", reefed_2_status="none", peak_stage="full")
+    assert not is_reefed(kept)
+    assert envelope_metrics(kept) == envelope_metrics(unreefed)
