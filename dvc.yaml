@@ -362,6 +362,8 @@ stages:
         - metrics/model_form.json           # the evidence section: the type's tests and law
         - metrics/validation.json           # the type's held-out tests
         - outputs/compare
+        - data/coefficients/reefing_ratio.csv        # a reefed stage's reefing ratio, for the cross-check
+        - data/coefficients/reefing_ratio.meta.yaml
         # the stage's import closure (tests/unit/test_architecture.py holds it)
         - pipeline/__init__.py
         - pipeline/__main__.py
