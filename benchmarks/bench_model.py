@@ -12,7 +12,8 @@ ordinary bookkeeping, ``lane_advance``, per case-step and per right-hand side; o
 right-hand side alone on states of the same cases; the rest, the scalar side: events,
 peak search, starts and ends), and the per-case time of scipy.integrate.solve_ivp (RK45,
 same rtol and atol) on a sample of the same cases, with the equations written out
-separately in tests/reference_model.py.
+separately in tests/reference_model.py; and the kernel's time per case of the same cases
+opening in three stages (two reefed, ``reefed_family``), on one thread.
 """
 
 from __future__ import annotations
@@ -50,6 +51,13 @@ def dgb_family(n: int, seed: int = 0) -> pd.DataFrame:
         "b_x": rng.uniform(0.25, 1.0, n), "b_r": rng.uniform(0.5, 2.0, n),
         "r0": rng.uniform(0.2, 0.3, n), "froude": 100.0,
     })
+
+
+def reefed_family(cases: pd.DataFrame) -> pd.DataFrame:
+    """The same cases opening in three stages: two reefed stages (r_r 0.4 released at
+    t* = 15, r_r 0.65 at t* = 40; docs/reefing.md), then the full opening."""
+    return cases.assign(reef_radius_1=0.4, disreef_t_star_1=15.0, reef_radius_2=0.65,
+                        disreef_t_star_2=40.0)
 
 
 @numba.njit
@@ -171,6 +179,13 @@ def main() -> None:
                 result = inflate_batch(cases, rtol=args.rtol, atol=args.atol)
             seconds[what, n_threads] = min(seconds[what, n_threads], time.perf_counter() - start)
     numba.set_num_threads(1)
+    reefed = np.ascontiguousarray(batch_parameters(reefed_family(cases), rtol=args.rtol,
+                                                   atol=args.atol))
+    reefed_seconds = math.inf
+    for _ in range(args.repeat):
+        start = time.perf_counter()
+        reefed_out, _ = run_kernel(reefed)
+        reefed_seconds = min(reefed_seconds, time.perf_counter() - start)
     rhs_ns = rhs_nanoseconds(cases.iloc[:2000], args.rtol, args.atol, args.repeat)
     step_ns, advance_ns = lane_nanoseconds(cases, args.rtol, args.atol, args.repeat)
     numba.set_num_threads(threads)
@@ -194,6 +209,10 @@ def main() -> None:
               f"us/case, {1e9 * per_case / steps:.0f} ns/step); {threads} threads: "
               f"{args.n / seconds[what, threads]:10,.0f} cases/s "
               f"(x{seconds[what, 1] / seconds[what, threads]:.2f})")
+    reefed_steps = float(np.mean(reefed_out[:, kernel.O_N_STEPS]))
+    print(f"reefed (two stages, reefed_family), kernel, 1 thread: {1e6 * reefed_seconds / args.n:.2f} "
+          f"us/case (x{reefed_seconds / args.n / kernel_per_case:.2f} the unreefed), "
+          f"{reefed_steps:.1f} accepted steps per case")
     tried = steps + result["n_rejected"].mean()  # steps computed, accepted or not
     vector_us = tried * (step_ns + advance_ns) / 1e3
     print(f"one scalar right-hand side alone: {rhs_ns:.1f} ns")

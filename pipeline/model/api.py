@@ -36,6 +36,8 @@ from pipeline.model.inputs import (
     INPUT_DEFAULTS,
     NUMERICS_DEFAULTS,
     NUMERICS_INPUTS,
+    REEFING_INPUT_DEFAULTS,
+    REEFING_INPUTS,
     RESULT_COLUMNS,
     STATUS_MEANINGS,
     check_known,
@@ -48,6 +50,7 @@ from pipeline.model.results import (
     Labels,
     as_text,
     continued_status_names,
+    reefed_result_columns,
     result_columns,
     result_label_columns,
     results_frame,
@@ -122,7 +125,11 @@ class InflationResult:
         which input is out of which bound, for ``collapsed`` C_R / C_D against the
         opening limit).
     history : DataFrame with columns t, x_f, dxf_dt, r_c, drc_dt, gamma_rad, f_x, phase
-        (0 opening, 1 held at full inflation) on the requested grid, or None.
+        (0 opening, 1 held at full inflation, 2 held at a reefed radius) and stage (0
+        full, i reefed stage i) on the requested grid, or None.
+    stages : the reefed stages' results by name
+        (:data:`pipeline.model.inputs.REEFED_RESULT_COLUMNS`: statuses and peak_stage as
+        text, the rest dimensionless numbers); statuses "none" for an unreefed case.
     """
 
     status: str
@@ -146,6 +153,7 @@ class InflationResult:
     n_rhs: int
     status_reason: str = ""
     history: pd.DataFrame | None = field(default=None, repr=False)
+    stages: dict[str, float | str] = field(default_factory=dict, repr=False)
 
     @property
     def inflated(self) -> bool:
@@ -158,8 +166,10 @@ def _result(status_code: int, out: np.ndarray, history: pd.DataFrame | None, p: 
         values[name] = int(values[name])
     values["continued_status"] = str(continued_status_names(out[CONTINUED_COLUMN:CONTINUED_COLUMN + 1])[0])
     reason = str(status_reasons(p[None, :], np.array([status_code]), out[None, :])[0])
+    stages = {name: column[0].item() if isinstance(column, np.ndarray) else column.text()[0]
+              for name, column in reefed_result_columns(out[None, :]).items()}
     return InflationResult(status=STATUS_NAMES[int(status_code)], history=history,
-                           status_reason=reason, **values)
+                           status_reason=reason, stages=stages, **values)
 
 
 def inflate(
@@ -186,6 +196,12 @@ def inflate(
     mode: str = inputs.DEFAULT_MODE,
     post_inflation: float = inputs.DEFAULT_POST_INFLATION,
     history: bool | int | np.ndarray = False,
+    reef_radius_1: float = REEFING_INPUT_DEFAULTS["reef_radius_1"],
+    reef_radius_2: float = REEFING_INPUT_DEFAULTS["reef_radius_2"],
+    reef_radius_3: float = REEFING_INPUT_DEFAULTS["reef_radius_3"],
+    disreef_t_star_1: float = REEFING_INPUT_DEFAULTS["disreef_t_star_1"],
+    disreef_t_star_2: float = REEFING_INPUT_DEFAULTS["disreef_t_star_2"],
+    disreef_t_star_3: float = REEFING_INPUT_DEFAULTS["disreef_t_star_3"],
     **unknown: float,
 ) -> InflationResult:
     """Integrate one inflation, Eqs. 7-10 of [1], from r_c = r0 to full inflation (and on,
@@ -230,6 +246,14 @@ def inflate(
         ends at t* = (1 + post_inflation) t_i* (or earlier at a stall, slack lines, t_max).
     history : False for none; True for 201 points from 0 to the end; an integer for that
         many points; or an array of t* values. Recorded from the dense output.
+    reef_radius_1, reef_radius_2, reef_radius_3 : the reefed stages' radii r_r = R_r / R_p
+        [-] (docs/reefing.md s. 1), ascending, above collapse_fraction r0 and at most 1;
+        NaN (the default): no such stage (the stages given are 1..n). A stage at or
+        below r0 is tight: held from t* = 0 (s. 2). A radius of 1 is the full opening.
+    disreef_t_star_1, disreef_t_star_2, disreef_t_star_3 : their release times t* from
+        t* = 0 [-] (inf, the default: never released); a stage whose release is not after
+        its start (0 for the first, the previous release for the others) is skipped.
+        Not NaN for a stage that is given. See :func:`pipeline.model.kernel.integrate_on_grids`.
 
     Returns
     -------
@@ -244,9 +268,11 @@ def inflate(
     """
     import pandas as pd
 
-    check_known(unknown, [*INPUT_DEFAULTS, *NUMERICS_DEFAULTS, "history"], "inflate: argument")
+    check_known(unknown, [*INPUT_DEFAULTS, *NUMERICS_DEFAULTS, *REEFING_INPUTS, "history"],
+                "inflate: argument")
     arguments = dict(locals())  # every parameter above, by name
-    p = parameter_matrix(complete_inputs(arguments) | numerics(arguments), 1)[0]
+    reefing = inputs.check_numbers({name: arguments[name] for name in REEFING_INPUTS})
+    p = parameter_matrix(complete_inputs(arguments) | numerics(arguments) | reefing, 1)[0]
     out = np.empty(_k.N_OUT)
     empty_grid = np.empty(0)
     if history is False or history is None:
@@ -285,19 +311,21 @@ def batch_parameters(cases: pd.DataFrame | Mapping[str, np.ndarray], mode: str =
     their defaults. ``settings`` are those of :data:`NUMERICS_DEFAULTS` (defaults where
     absent); columns ``rtol``, ``atol``, ``t_max``, ``max_steps`` override them row by
     row when present; ``mode`` as in :func:`inflate` (default the Monte Carlo's
-    "continued"). Raises KeyError for a missing required column, InputError for a
-    column or a setting that is not an input (a misspelled ``C_R`` would otherwise run
-    with the default c_r).
+    "continued"). Columns of the reefed stages (:data:`REEFING_INPUTS`, as the arguments
+    of :func:`inflate`) are optional: absent, no stage. Raises KeyError for a missing
+    required column, InputError for a column or a setting that is not an input (a
+    misspelled ``C_R`` would otherwise run with the default c_r).
     """
     check_known(settings, NUMERICS_DEFAULTS, "inflate_batch: setting")
-    check_known(cases.keys(), [*INPUT_DEFAULTS, *ROW_NUMERICS], "inflate_batch: column")
+    check_known(cases.keys(), [*INPUT_DEFAULTS, *ROW_NUMERICS, *REEFING_INPUTS], "inflate_batch: column")
     columns = {name: inputs.number_column(name, cases[name])
-               for name in (*INPUT_DEFAULTS, *ROW_NUMERICS) if name in cases}
+               for name in (*INPUT_DEFAULTS, *ROW_NUMERICS, *REEFING_INPUTS) if name in cases}
     try:
         completed = complete_inputs(columns)
     except KeyError as exc:
         raise KeyError(f"inflate_batch: {exc.args[0]} (a column of cases)") from None
-    values = completed | numerics({**settings, "mode": mode}) | {k: v for k, v in columns.items() if k in ROW_NUMERICS}
+    values = completed | numerics({**settings, "mode": mode}) | {
+        k: v for k, v in columns.items() if k in ROW_NUMERICS or k in REEFING_INPUTS}
     return parameter_matrix(values, len(columns["k_t"]))
 
 

@@ -311,9 +311,11 @@ REEFED_RESULT_COLUMNS: dict[str, str] = {
 #: Result columns that count (integers).
 COUNT_COLUMNS: tuple[str, ...] = ("n_steps", "n_rejected", "n_rhs")
 
-#: Columns of a time history, in the kernel's order. phase: 0 during the opening, 1 once
-#: the canopy is held at full inflation (the continued mode).
-HISTORY_COLUMNS = ["t", "x_f", "dxf_dt", "r_c", "drc_dt", "gamma_rad", "f_x", "phase"]
+#: Columns of a time history, in the kernel's order. phase: 0 during an opening, 1 once
+#: the canopy is held at full inflation (the continued mode), 2 while it is held at a
+#: reefed stage's radius; stage: the kernel's stage code (0 the full stage, i the reefed
+#: stage i, :data:`STAGE_LABELS`), 0 throughout an unreefed case.
+HISTORY_COLUMNS = ["t", "x_f", "dxf_dt", "r_c", "drc_dt", "gamma_rad", "f_x", "phase", "stage"]
 
 #: What each status of a case means (the kernel's codes: pipeline.model.api.STATUS_NAMES).
 STATUS_MEANINGS: dict[str, str] = {

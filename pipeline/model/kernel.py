@@ -24,7 +24,8 @@ Map of the module, in its order:
 - Lanes: LANES cases stepped side by side (lane_step, lane_advance) and their hand-over
   to and from the scalar side.
 - Bands: the force on the band grids from the kept steps, and the histograms.
-- Phase switches: _start_held_phase, _end_phase.
+- Phase switches: _start_held_phase, the reefed stages (_enter_stage, _start_reefed_hold,
+  _release_stage, _case_ready), _end_phase.
 - Drivers: _case_start, _step_finish, _case_end; integrate, integrate_on_grids (one
   case); integrate_cases (a block, in lanes); integrate_batch* (parallel batches).
 
@@ -66,7 +67,16 @@ P_DXDT0, P_DRDT0, P_RTOL, P_ATOL, P_T_MAX, P_MAX_STEPS, P_R_COLLAPSE, P_U_STALL 
 # The mode (MODE_PAPER or MODE_CONTINUED) and, in the continued mode, how long the canopy is
 # held at full inflation, as a multiple of t_i*.
 P_MODE, P_POST_INFLATION = 19, 20
-N_PARAMS = 21
+# The reefed stages (docs/reefing.md), up to REEFED_STAGES of them: stage i's reefed radius
+# r_r = R_r / R_p (NaN: no such stage; the stages given are 1..n, radii ascending in
+# (r_collapse, 1]) and its release (disreef) time t* from t* = 0 (inf: never; a stage whose
+# release is not after its start, 0 or the previous release, is skipped).
+REEFED_STAGES = 3
+P_REEF_RADIUS = 21  # stage i (1..REEFED_STAGES) at P_REEF_RADIUS + i - 1
+P_DISREEF = P_REEF_RADIUS + REEFED_STAGES  # stage i at P_DISREEF + i - 1
+# The parameters before the reefed stages: none of them may be NaN.
+N_BASE_PARAMS = P_REEF_RADIUS
+N_PARAMS = P_DISREEF + REEFED_STAGES
 
 # Modes: stop at full inflation (the paper's), or hold the canopy at r_c = 1 and go on.
 MODE_PAPER = 0
@@ -76,7 +86,8 @@ MODE_CONTINUED = 1
 Y_XF, Y_UF, Y_R, Y_W, Y_GAMMA = range(5)
 N_STATE = 5
 # The rows of integrate()'s scratch array hold one more element than the state: the phase
-# (PHASE_OPENING or PHASE_HELD), which model_rhs() reads to choose the equations. Carried
+# (PHASE_OPENING, PHASE_HELD or PHASE_REEFED), which model_rhs() reads to choose the
+# equations. Carried
 # in the state rows, it reaches every step helper without an argument of its own.
 Y_PHASE = N_STATE
 N_ROW = N_STATE + 1
@@ -102,12 +113,27 @@ N_ROW = N_STATE + 1
     O_N_REJECTED,
     O_N_RHS,
 ) = range(18)
-N_OUT = 18
+# Per reefed stage i (1..REEFED_STAGES), at O_REEFED + (i - 1) N_REEFED_OUT + R_*: its status
+# (REEF_* code), start, the t* at which r_c reached r_r, release, peak f_x from its start to
+# its release (or the case's end) and its time, dx_f/dt* at the release, the reefing line's
+# radial force f_r at its highest while held and its time. Then the full stage's start and
+# peak (from its start to the end, held phase included) and the stage of the whole
+# history's peak (0 full, i reefed i; NaN: none).
+(R_STATUS, R_T_START, R_T_REACHED, R_T_DISREEF, R_FX_PEAK, R_T_FX_PEAK, R_VELOCITY_AT_DISREEF,
+ R_LINE_PEAK, R_T_LINE_PEAK) = range(9)
+N_REEFED_OUT = 9
+O_REEFED = 18
+O_FULL_T_START = O_REEFED + REEFED_STAGES * N_REEFED_OUT
+O_FULL_FX_PEAK, O_FULL_T_FX_PEAK, O_PEAK_STAGE = range(O_FULL_T_START + 1, O_FULL_T_START + 4)
+N_OUT = O_FULL_T_START + 4
+# Codes of a reefed stage's status (names in pipeline.model.inputs.REEFED_STAGE_STATUS_LABELS,
+# in this order).
+REEF_NONE, REEF_REACHED, REEF_RELEASED_BEFORE_REACHED, REEF_SKIPPED, REEF_NOT_REACHED = range(5)
 
 # History columns: t*, the state (N_STATE columns from H_STATE, in the order Y_*), f_x,
-# the phase.
-H_T, H_STATE, H_FX, H_PHASE = 0, 1, 1 + N_STATE, 2 + N_STATE
-N_HIST = 3 + N_STATE
+# the phase, the stage (0 full, i reefed stage i).
+H_T, H_STATE, H_FX, H_PHASE, H_STAGE = 0, 1, 1 + N_STATE, 2 + N_STATE, 3 + N_STATE
+N_HIST = 4 + N_STATE
 # Rows of a case's scratch array (float64[N_WORK, N_ROW], :func:`new_work`): the first
 # and last stages of the step (FSAL: the last becomes the next step's first), its dense
 # output (4 rows, :func:`_dense_eval`) and the previous step's (the peak search brackets
@@ -173,6 +199,8 @@ ST_SLACK_LINES = 9
 ST_HELD_PHASE_FAILED = 10
 # Ends only the continued phase: t* reached (1 + post_inflation) t_i*.
 ST_END_REACHED = 11
+# Ends only a reefed stage: t* reached its release; the case goes on (_release_stage).
+ST_DISREEF = 12
 ST_RUNNING = -1
 
 # ---------------------------------------------------------------------------------------
@@ -189,11 +217,18 @@ ST_RUNNING = -1
 #   its limits       the run record's r_target (the radius whose crossing ends an
 #                    opening phase) and t_stop / stop_status (the time that ends it);
 #   its events       _terminal_event (scalar), lane_advance (lanes, the same tests);
-#   what comes next  _end_phase (at an event) and _start_held_phase (a held phase).
+#   what comes next  _end_phase (at an event), _case_ready (at t_stop: a reefed stage's
+#                    release, _release_stage), _start_held_phase and _start_reefed_hold.
 # The opening (Eqs. 7-10 of [1]), then, in the continued mode, the canopy held at full
-# inflation.
+# inflation. A reefed opening (docs/reefing.md) runs through its stages first: each an
+# opening towards the stage's reefed radius r_r (r_target) until its release (t_stop),
+# the canopy held at r_r once it gets there (PHASE_REEFED: the held canopy's equations at
+# r_c = r_r), released at the stage's disreef time towards the next stage's radius, or
+# towards r_c = 1 after the last (the full stage, code 0). The run record's ``stage``
+# says which; a reefed branch lives only in the phase switches, never in a step.
 PHASE_OPENING = 0
 PHASE_HELD = 1
+PHASE_REEFED = 2
 
 # A case's run between steps, one record per lane (integration loop's variables). The
 # status fields: ``status`` the current phase's (ST_RUNNING while it runs),
@@ -207,7 +242,10 @@ RUN_DTYPE = np.dtype([
     ("t0", np.float64), ("f0", np.float64), ("t1", np.float64), ("f1", np.float64),
     ("best_t", np.float64), ("best_f", np.float64),
     ("t_prev", np.float64), ("h_prev", np.float64),  # the previous step
-    ("open_t", np.float64), ("open_f", np.float64),  # the opening's peak, once held
+    # The highest f_x of the phases before the current one (the opening's peak once the
+    # canopy is held at full inflation), and the stage in which it was.
+    ("open_t", np.float64), ("open_f", np.float64), ("open_stage", np.int64),
+    ("stage", np.int64),  # the current stage: 0 full, i reefed stage i
     ("t_stop", np.float64), ("r_target", np.float64),  # the phase's limits
     ("status", np.int64), ("stop_status", np.int64), ("last_failure", np.int64),
     ("opening_status", np.int64),
@@ -479,30 +517,37 @@ def rhs(y, p, mu_t, inv_fr2, dydt):
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def held_constants(kc, bx, mu_t):
-    """(mu, 1 / (1 + mu (k_c + B_x))) of the held canopy (:func:`rhs_held`), constant over
-    a case: the lanes keep them as rows. mu has the bits of :func:`opening_terms`'s at
-    r_c = 1."""
-    mu = mu_t / (1.0 - kc * mu_t)
-    return mu, 1.0 / (1.0 + mu * (kc + bx))
+def held_constants(kc, bx, mu_t, r):
+    """(mu, 1 / (1 + mu (k_c r^2 + B_x r^3))) of the canopy held at r_c = r
+    (:func:`rhs_held`), constant over a held phase: the lanes keep them as rows. mu has
+    the bits of :func:`opening_terms`'s at r_c = r (and, at r = 1, the unreefed held
+    phase's bits: every product with r^2 = r^3 = 1 is exact)."""
+    r2 = r * r
+    kc_r2 = kc * r2
+    mu = mu_t / (1.0 - kc_r2 * mu_t)
+    return mu, 1.0 / (1.0 + mu * (kc_r2 + bx * (r2 * r)))
 
 
 @njit(inline="always", **JIT_OPTIONS)
-def held_terms(uf, gam, cd, bx, inv_mass, inv_fr2):
+def held_terms(uf, gam, cd_r2, bx_r3, inv_mass, inv_fr2):
     """((3/8) f_x, sin(gamma)/Fr^2, cos(gamma)) of :func:`rhs_held` at (dx_f/dt*, gamma),
-    with ``inv_mass`` of :func:`held_constants` (inlined there, in the lane stages and in
+    the canopy held at r_c = r: ``cd_r2`` = C_D r^2, ``bx_r3`` = B_x r^3, ``inv_mass`` of
+    :func:`held_constants` (inlined there, in the lane stages and in
     :func:`_band_forces`); sin(gamma)/Fr^2 and cos(gamma) have the bits of
     :func:`opening_terms`'s."""
     sin_gam, cos_gam = _sin_cos(gam)
     g_along = sin_gam * inv_fr2
-    force = (0.375 * cd * uf * uf + bx * g_along) * inv_mass  # (3/8) f_x
+    force = (0.375 * cd_r2 * uf * uf + bx_r3 * g_along) * inv_mass  # (3/8) f_x
     return force, g_along, cos_gam
 
 
 @njit(**JIT_OPTIONS)
 def rhs_held(y, p, mu_t, inv_fr2, dydt):
     """Derivatives of the state and f_x with the canopy held at full inflation: the
-    continued mode's extension of [1] after r_c reaches 1.
+    continued mode's extension of [1] after r_c reaches 1; and, the same equations at the
+    held radius r_c = r = y[Y_R] < 1, a canopy held at a reefed stage's radius r_r
+    (PHASE_REEFED, docs/reefing.md s. 3): below, C_D, k_c and B_x become C_D r^2,
+    k_c r^2 and B_x r^3 (the terms of Eqs. 2, 3 and 10 at r_c = r, dr_c/dt* = 0).
 
     Beyond the paper (which stops at r_c = 1). The canopy is held at r_c = 1,
     dr_c/dt* = d2r_c/dt*2 = 0: its radial equation (Eq. 9) no longer moves it but only
@@ -530,13 +575,20 @@ def rhs_held(y, p, mu_t, inv_fr2, dydt):
     drag of the full canopy carried by the lines. A finite k_t decelerates the system
     (d2x_f/dt*2 = -mu F < 0 without gravity) and f_x falls with u^2.
 
-    Returns (f_x, True): the geometry at r_c = 1 exists (checked by _validate).
+    At r_c = r: f_x = (C_D r^2 u^2 + (8/3) B_x r^3 g) / (1 + (k_c r^2 + B_x r^3) /
+    (k_t - k_c r^2)), dgamma/dt* = cos(gamma) / (Fr^2 (1 + B_x r^3 / k_t) u); k_t = inf
+    and no gravity give the reefed stage's steady drag f_x = C_D r_r^2.
+
+    Returns (f_x, True): the geometry at r_c <= 1 exists (checked by _validate).
     """
     bx = p[P_B_X]
     uf = y[Y_UF]
     gam = y[Y_GAMMA]
-    mu, inv_mass = held_constants(p[P_K_C], bx, mu_t)
-    force, g_along, cos_gam = held_terms(uf, gam, p[P_C_D], bx, inv_mass, inv_fr2)
+    r = y[Y_R]
+    r2 = r * r
+    bx_r3 = bx * (r2 * r)
+    mu, inv_mass = held_constants(p[P_K_C], bx, mu_t, r)
+    force, g_along, cos_gam = held_terms(uf, gam, p[P_C_D] * r2, bx_r3, inv_mass, inv_fr2)
     dydt[Y_XF] = uf
     dydt[Y_UF] = g_along - mu * force
     dydt[Y_R] = 0.0
@@ -544,21 +596,33 @@ def rhs_held(y, p, mu_t, inv_fr2, dydt):
     if inv_fr2 == 0.0:
         dydt[Y_GAMMA] = 0.0
     else:
-        dydt[Y_GAMMA] = inv_fr2 * cos_gam / ((1.0 + bx * mu_t) * uf)
+        dydt[Y_GAMMA] = inv_fr2 * cos_gam / ((1.0 + bx_r3 * mu_t) * uf)
     return force * (8.0 / 3.0), True
 
 
 @njit(inline="always", **JIT_OPTIONS)
+def line_radial_force(r, u, fx, cr, x0):
+    """The reefing line's radial force over q0 S_p of the canopy held at r_c = r
+    (docs/reefing.md s. 3): Eq. 9 of [1] at dr_c/dt* = d2r_c/dt*2 = 0, whose remaining
+    net outward force the line takes, f_r = 2 C_R r^2 u^2 sin(theta) - f_x tan(theta),
+    a = x0 - pi r / 2, sin(theta) = r / a, tan(theta) = r / sqrt(a^2 - r^2); u = dx_f/dt*,
+    f_x the held state's line force. The arithmetic of
+    pipeline.physics.reefing.line_radial_force (which the kernel may not import)."""
+    a = x0 - HALF_PI * r
+    return 2.0 * cr * r * r * u * u * (r / a) - fx * (r / math.sqrt(a * a - r * r))
+
+
+@njit(inline="always", **JIT_OPTIONS)
 def model_rhs(y, model, dydt):
-    """:func:`rhs` during the opening, :func:`rhs_held` once the canopy is held, for the
-    case's :class:`Model`: the phase is y[Y_PHASE] of a scratch state row (a bare state
+    """:func:`rhs` during the opening, :func:`rhs_held` once the canopy is held (at full
+    inflation or at a reefed radius), for the case's :class:`Model`: the phase is y[Y_PHASE] of a scratch state row (a bare state
     of N_STATE values is the opening).
 
     Inlined by numba (inline="always") into the step helpers: compiled as a call of its
     own, it cost the paper mode 6-9 % of its run time (measured on 20,000 disk-gap-band
     cases, one thread), a phase argument threaded through the helpers as much.
     """
-    if y.shape[0] > Y_PHASE and y[Y_PHASE] == PHASE_HELD:
+    if y.shape[0] > Y_PHASE and y[Y_PHASE] != PHASE_OPENING:
         return rhs_held(y, model.p, model.mu_t, model.inv_fr2, dydt)
     return rhs(y, model.p, model.mu_t, model.inv_fr2, dydt)
 
@@ -566,7 +630,7 @@ def model_rhs(y, model, dydt):
 @njit(**JIT_OPTIONS)
 def _validate(p):
     """Status of the inputs: ST_RUNNING if they are usable."""
-    for i in range(N_PARAMS):
+    for i in range(N_BASE_PARAMS):
         if math.isnan(p[i]):
             return ST_INVALID_INPUT
     kt, kp, kc = p[P_K_T], p[P_K_P], p[P_K_C]
@@ -600,6 +664,18 @@ def _validate(p):
         return ST_INVALID_INPUT
     if not (p[P_POST_INFLATION] >= 0.0 and math.isfinite(p[P_POST_INFLATION])):
         return ST_INVALID_INPUT
+    # The reefed stages: given as 1..n, radii ascending in (r_collapse, 1] (a stage held at
+    # or below the collapse radius would collapse at once), each with a release time.
+    below = max(p[P_R_COLLAPSE], 0.0)
+    ended = False
+    for i in range(REEFED_STAGES):
+        r = p[P_REEF_RADIUS + i]
+        if math.isnan(r):
+            ended = True
+        elif ended or not (below < r <= 1.0) or math.isnan(p[P_DISREEF + i]):
+            return ST_INVALID_INPUT
+        else:
+            below = r
     # The geometry must exist from r0 to full inflation: a(r) - r decreases with r.
     if p[P_X0] - (HALF_PI + 1.0) <= 0.0:
         return ST_GEOMETRY_IMPOSSIBLE
@@ -930,9 +1006,9 @@ def _track_peak(run, theta_end, fx_end, fx_mid, step, prev, model, work):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _record_history(grid, i_grid, step, t_end, model, hist, work):
+def _record_history(grid, i_grid, step, t_end, model, hist, work, stage):
     """History rows for the grid points from i_grid up to t_end, on the dense output of
-    the step (:class:`Dense`), with the phase step.y[Y_PHASE].
+    the step (:class:`Dense`), with the phase step.y[Y_PHASE] and the ``stage``.
     Returns (next grid index, right-hand-side evaluations)."""
     y_tmp, d_tmp = work[W_Y_TMP], work[W_D_TMP]
     n_rhs = 0
@@ -946,6 +1022,7 @@ def _record_history(grid, i_grid, step, t_end, model, hist, work):
             row[H_STATE + i] = y_tmp[i]
         row[H_FX] = fx_grid
         row[H_PHASE] = step.y[Y_PHASE]
+        row[H_STAGE] = stage
         i_grid += 1
     return i_grid, n_rhs
 
@@ -967,7 +1044,7 @@ LN_K = LN_Y + N_STATE          # stage s, component i: row LN_K + N_STATE s + i
 LN_Y_NEW = LN_K + 7 * N_STATE  # the fifth-order solution (stage 7's point)
 LN_Q = LN_Y_NEW + N_STATE      # dense output q[j, i]: row LN_Q + N_STATE j + i
 LN_H = LN_Q + 4 * N_STATE      # step size
-LN_HELD = LN_H + 1             # 1.0 once the canopy is held (rhs_held), else 0.0
+LN_HELD = LN_H + 1             # 1.0 while the canopy is held (rhs_held), else 0.0
 LN_FX_NEW = LN_H + 2           # f_x at the fifth-order solution
 LN_OK = LN_H + 3               # 1.0 if every stage had the cone-sphere geometry
 LN_ERR = LN_H + 4              # the scaled RMS norm of the error estimate
@@ -1036,8 +1113,9 @@ def _stage_point(lanes, l, i, h, s):
 def _lane_model(lanes, l, uf, r, w, gam):
     """:func:`model_rhs` in lane l at (dx_f/dt*, r_c, dr_c/dt*, gamma), branch-free (both
     phases' forces, one selected): (d2x_f/dt*2, d2r_c/dt*2, dgamma/dt*, f_x, ok), with
-    the bits of :func:`rhs` (opening) or :func:`rhs_held` (held: r_c = 1 exactly there,
-    where the shared terms of the two have the same bits)."""
+    the bits of :func:`rhs` (opening) or :func:`rhs_held` (held: r_c is exactly the held
+    radius there, 1 or a reefed r_r, and the shared terms of the two have the same
+    bits; C_D r_c^2 and B_x r_c^3 share opening_terms' powers of r_c)."""
     kc = lanes[LN_KC * LANES + l]
     cd = lanes[LN_CD * LANES + l]
     bx = lanes[LN_BX * LANES + l]
@@ -1047,8 +1125,8 @@ def _lane_model(lanes, l, uf, r, w, gam):
         uf, r, w, gam, Coefficients(kc, cd, lanes[LN_CR * LANES + l], bx,
                                     lanes[LN_BR * LANES + l], lanes[LN_X0 * LANES + l], mu_t,
                                     inv_fr2))
-    held_force, _, _ = held_terms(uf, gam, cd, bx, lanes[LN_HELD_INV_MASS * LANES + l],
-                                  inv_fr2)
+    held_force, _, _ = held_terms(uf, gam, cd * (r * r), bx * (r * r * r),
+                                  lanes[LN_HELD_INV_MASS * LANES + l], inv_fr2)
     held = lanes[LN_HELD * LANES + l] == 1.0
     if held:
         force = held_force
@@ -1214,15 +1292,17 @@ def load_lane(lanes, l, p, run, work, fast):
     _run_to_lane(run, lanes, l)
     for e in range(N_LANE_PARAMS):
         lanes[LANE_PARAM_ROW[e] * LANES + l] = p[LANE_PARAM_SLOT[e]]
-    lanes[LN_HELD * LANES + l] = 1.0 if run.phase == PHASE_HELD else 0.0
+    lanes[LN_HELD * LANES + l] = 0.0 if run.phase == PHASE_OPENING else 1.0
     lanes[LN_MU_T * LANES + l] = run.mu_t
     lanes[LN_INV_FR2 * LANES + l] = run.inv_fr2
     lanes[LN_T_STOP * LANES + l] = run.t_stop
     lanes[LN_R_TARGET * LANES + l] = run.r_target
     lanes[LN_MAX_STEPS * LANES + l] = float(int(p[P_MAX_STEPS]))
-    lanes[LN_FAST * LANES + l] = 1.0 if fast else 0.0
+    # A canopy held at a reefed radius takes every step on the scalar side, which samples
+    # the reefing line's force at each step's end (_step_finish).
+    lanes[LN_FAST * LANES + l] = 1.0 if fast and run.phase != PHASE_REEFED else 0.0
     lanes[LN_HELD_MU * LANES + l], lanes[LN_HELD_INV_MASS * LANES + l] = held_constants(
-        p[P_K_C], p[P_B_X], run.mu_t)
+        p[P_K_C], p[P_B_X], run.mu_t, run.r_target)
     lanes[LN_ATTENTION * LANES + l] = ATTEND_NONE
 
 
@@ -1415,7 +1495,7 @@ def _record_lane_step(lanes, l, c, batch, cases):
     step = Dense(lanes[LN_T_PREV * LANES + l], lanes[LN_H_PREV * LANES + l], y, q)
     i_grid, n_eval = _record_history(batch.grids[g], run.i_grid, step, lanes[LN_T * LANES + l],
                                      Model(batch.params[c], run.mu_t, run.inv_fr2),
-                                     batch.hists[g], work)
+                                     batch.hists[g], work, run.stage)
     run.i_grid = i_grid
     lanes[LN_N_RHS * LANES + l] += n_eval
 
@@ -1460,12 +1540,15 @@ def _band_forces(axis, scale, lo, hi, step, model, held, values):
     p = model.p
     t, h, y, q = step
     if held:
-        _, inv_mass = held_constants(p[P_K_C], p[P_B_X], model.mu_t)
+        r = y[Y_R]  # the held radius
+        _, inv_mass = held_constants(p[P_K_C], p[P_B_X], model.mu_t, r)
+        cd_r2 = p[P_C_D] * (r * r)
+        bx_r3 = p[P_B_X] * (r * r * r)
         for j in range(points.shape[0]):
             theta = (points[j] * scale - t) / h
             force, _, _ = held_terms(_dense_component(y, q, Y_UF, theta),
-                                     _dense_component(y, q, Y_GAMMA, theta), p[P_C_D],
-                                     p[P_B_X], inv_mass, model.inv_fr2)
+                                     _dense_component(y, q, Y_GAMMA, theta), cd_r2,
+                                     bx_r3, inv_mass, model.inv_fr2)
             out[j] = force * (8.0 / 3.0)
     else:
         coefficients = case_coefficients(p, model.mu_t, model.inv_fr2)
@@ -1706,29 +1789,65 @@ def _lane_values(values, l):
 # ---------------------------------------------------------------------------------------
 # Phase switches (see Phases above)
 # ---------------------------------------------------------------------------------------
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _reefed_slot(stage):
+    """The first out slot of reefed stage ``stage``'s results (add R_*)."""
+    return O_REEFED + (stage - 1) * N_REEFED_OUT
+
+
 @njit(**STEP_JIT_OPTIONS)
-def _start_held_phase(p, run, work):
-    """Full inflation in the continued mode: restart on the held canopy from the
-    projected state (r_c = r_target = 1, dr_c/dt* = 0, dx_f/dt* kept), with a new first
-    stage, a new initial step and a new peak search, to t* = (1 + post_inflation) t_i*
-    (or t_max)."""
+def _fold_phase_peak(run, out):
+    """At the end of a phase: its peak (best_t, best_f) into its stage's peak in ``out``
+    and into the peak of the phases so far (open_t, open_f, open_stage; NaN: none yet).
+    Ties keep the earlier."""
+    stage = run.stage
+    slot = O_FULL_FX_PEAK if stage == 0 else _reefed_slot(stage) + R_FX_PEAK
+    slot_t = O_FULL_T_FX_PEAK if stage == 0 else _reefed_slot(stage) + R_T_FX_PEAK
+    if math.isnan(out[slot]) or run.best_f > out[slot]:
+        out[slot] = run.best_f
+        out[slot_t] = run.best_t
+    if math.isnan(run.open_f) or run.best_f > run.open_f:
+        run.open_t, run.open_f, run.open_stage = run.best_t, run.best_f, stage
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _restart(p, run, work, phase):
+    """A new phase from the state work[W_Y] at run.t: the phase into the run record and
+    the scratch rows, a new first stage, initial step and peak search. Returns (f_x,
+    whether the geometry exists) at the start."""
     t = run.t
-    run.opening_status = run.status
-    run.open_t, run.open_f = run.best_t, run.best_f
-    run.phase = PHASE_HELD
-    work[:, Y_PHASE] = PHASE_HELD
+    run.phase = phase
+    work[:, Y_PHASE] = phase
     y = work[W_Y]
-    y[Y_R] = run.r_target
-    y[Y_W] = 0.0
     model = Model(p, run.mu_t, run.inv_fr2)
-    fx, _ = model_rhs(y, model, work[W_K_FIRST])
+    fx, ok = model_rhs(y, model, work[W_K_FIRST])
     run.h = _initial_step(y, work[W_K_FIRST], model, work)
     run.n_rhs += 2.0
     run.best_t, run.best_f = t, fx
     run.t1, run.f1 = t, fx
     run.t0, run.f0 = t, -np.inf
     run.t_prev, run.h_prev = t, 0.0
-    t_end_held = (1.0 + p[P_POST_INFLATION]) * t
+    return fx, ok
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _start_held_phase(case, run, work):
+    """Full inflation in the continued mode: restart on the held canopy from the
+    projected state (r_c = r_target = 1, dr_c/dt* = 0, dx_f/dt* kept), with a new first
+    stage, a new initial step and a new peak search, for post_inflation times the full
+    stage's own inflation time: to t* = (1 + post_inflation) t_i* - post_inflation
+    full_t_start (t_i* - full_t_start the time from the last release, 0 unreefed, to
+    r_c = 1), or t_max."""
+    p = case.p
+    run.opening_status = run.status
+    _fold_phase_peak(run, case.out)
+    y = work[W_Y]
+    y[Y_R] = run.r_target
+    y[Y_W] = 0.0
+    fx, _ = _restart(p, run, work, PHASE_HELD)
+    t = run.t
+    post = p[P_POST_INFLATION]
+    t_end_held = (1.0 + post) * t - post * case.out[O_FULL_T_START]
     run.t_stop = min(p[P_T_MAX], t_end_held)
     run.stop_status = (ST_END_REACHED if t_end_held <= p[P_T_MAX]
                        else ST_NOT_INFLATED_BY_T_MAX)
@@ -1736,13 +1855,118 @@ def _start_held_phase(p, run, work):
 
 
 @njit(**STEP_JIT_OPTIONS)
+def _track_line_force(p, run, out, t, u, fx):
+    """The reefing line's radial force (:func:`line_radial_force`) of the canopy held at
+    the stage's radius run.r_target at time t (dx_f/dt* u, line force fx) into the
+    stage's highest (out, R_LINE_PEAK and R_T_LINE_PEAK)."""
+    slot = _reefed_slot(run.stage)
+    f_r = line_radial_force(run.r_target, u, fx, p[P_C_R], p[P_X0])
+    if math.isnan(out[slot + R_LINE_PEAK]) or f_r > out[slot + R_LINE_PEAK]:
+        out[slot + R_LINE_PEAK] = f_r
+        out[slot + R_T_LINE_PEAK] = t
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _start_reefed_hold(case, run, work):
+    """r_c reached the reefed stage's radius r_r (run.r_target): the line stops the
+    canopy there (docs/reefing.md s. 3). The state is projected to r_c = r_r,
+    dr_c/dt* = 0 with x_f, dx_f/dt* and gamma kept (the radial momentum goes into the
+    inelastic line as an impulse, which no force history shows, as at r_c = 1 in the
+    continued mode), and the integrator restarts on the held canopy's equations at r_r
+    (PHASE_REEFED) until the stage's release (t_stop, unchanged), or an earlier end."""
+    out = case.out
+    out[_reefed_slot(run.stage) + R_T_REACHED] = run.t
+    _fold_phase_peak(run, out)
+    y = work[W_Y]
+    y[Y_R] = run.r_target
+    y[Y_W] = 0.0
+    fx, _ = _restart(case.p, run, work, PHASE_REEFED)
+    run.status = ST_SLACK_LINES if fx < 0.0 else ST_RUNNING
+    _track_line_force(case.p, run, out, run.t, y[Y_UF], fx)
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _enter_stage(case, run, stage, t):
+    """The case enters reefed stage ``stage`` (1..) at t*: its start, and the phase's
+    limits in the run record (r_target its radius r_r, t_stop its release or t_max). A
+    stage whose release is not after t is skipped (its status, its release at t) and the
+    next one entered; after the last stage given, the full stage (r_target 1, its start
+    full_t_start)."""
+    p, out = case.p, case.out
+    while stage <= REEFED_STAGES and not math.isnan(p[P_REEF_RADIUS + stage - 1]):
+        slot = _reefed_slot(stage)
+        out[slot + R_T_START] = t
+        release = p[P_DISREEF + stage - 1]
+        if release > t:
+            run.stage = stage
+            run.r_target = p[P_REEF_RADIUS + stage - 1]
+            run.t_stop = min(p[P_T_MAX], release)
+            run.stop_status = ST_DISREEF if release <= p[P_T_MAX] else ST_NOT_INFLATED_BY_T_MAX
+            return
+        out[slot + R_STATUS] = REEF_SKIPPED
+        out[slot + R_T_DISREEF] = t
+        stage += 1
+    run.stage = 0
+    run.r_target = 1.0
+    run.t_stop = p[P_T_MAX]
+    run.stop_status = ST_NOT_INFLATED_BY_T_MAX
+    out[O_FULL_T_START] = t
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _release_stage(case, run, work):
+    """The reefed stage's release time (t_stop, ST_DISREEF): the line is cut (docs/
+    reefing.md s. 4). Held, the canopy goes on from r_c = r_r with dr_c/dt* = 0; not yet
+    at r_r, from where it is (released before reached). The integrator restarts on the
+    opening's equations towards the next stage's radius (skipping those whose release
+    is not after this one), or towards r_c = 1. The time is set to the release itself
+    (the step that ends there lands within 1e-12 of it, :func:`_step_ready`)."""
+    out = case.out
+    run.t = run.t_stop
+    slot = _reefed_slot(run.stage)
+    y = work[W_Y]
+    out[slot + R_STATUS] = (REEF_REACHED if run.phase == PHASE_REEFED
+                            else REEF_RELEASED_BEFORE_REACHED)
+    out[slot + R_T_DISREEF] = run.t
+    out[slot + R_VELOCITY_AT_DISREEF] = y[Y_UF]
+    _fold_phase_peak(run, out)
+    _enter_stage(case, run, run.stage + 1, run.t)
+    fx, ok = _restart(case.p, run, work, PHASE_OPENING)
+    finite = True
+    for i in range(N_STATE):
+        finite &= math.isfinite(work[W_K_FIRST, i])
+    run.status = ST_RUNNING
+    if not ok:
+        run.status = ST_GEOMETRY_IMPOSSIBLE
+    elif not finite:
+        run.status = ST_NON_FINITE
+    elif fx < 0.0:
+        run.status = ST_SLACK_LINES
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _case_ready(case, run, work):
+    """Whether the case (:class:`CaseIO`) takes another step (:func:`_step_ready`),
+    releasing its reefed stages whose release time it has reached on the way."""
+    while not _step_ready(case.p, run):
+        if run.status != ST_DISREEF:
+            return False
+        _release_stage(case, run, work)
+    return True
+
+
+@njit(**STEP_JIT_OPTIONS)
 def _end_phase(case, run, work):
-    """What follows the step that ended a phase with run.status (not ST_RUNNING): at full
-    inflation (ST_INFLATED), the results there and, in the continued mode, the held
-    phase (:func:`_start_held_phase`); any other end ends the case. The one place that
-    chains the phases: a new phase starts here, after the event that ends the one
-    before."""
+    """What follows the step that ended a phase with run.status (not ST_RUNNING): r_c at
+    a reefed stage's radius (ST_INFLATED with r_target < 1), the hold there
+    (:func:`_start_reefed_hold`); at full inflation (ST_INFLATED), the results there and,
+    in the continued mode, the held phase (:func:`_start_held_phase`); any other end ends
+    the case. With :func:`_case_ready` (the releases) the one place that chains the
+    phases: a new phase starts here, after the event that ends the one before."""
     if run.status != ST_INFLATED:
+        return
+    if run.r_target < 1.0:
+        _start_reefed_hold(case, run, work)
         return
     out = case.out
     y = work[W_Y]
@@ -1750,8 +1974,20 @@ def _end_phase(case, run, work):
     out[O_FX_AT_INFLATION] = run.f1
     out[O_X_AT_INFLATION] = y[Y_XF]
     out[O_VELOCITY_AT_INFLATION] = y[Y_UF]
+    if run.stage > 0:
+        # A reefed stage of radius 1 is the full opening itself: reached at r_c = 1, never
+        # released; the full stage starts at its start and carries its peak.
+        slot = _reefed_slot(run.stage)
+        _fold_phase_peak(run, out)
+        out[slot + R_STATUS] = REEF_REACHED
+        out[slot + R_T_REACHED] = run.t
+        out[O_FULL_T_START] = out[slot + R_T_START]
+        out[O_FULL_FX_PEAK] = out[slot + R_FX_PEAK]
+        out[O_FULL_T_FX_PEAK] = out[slot + R_T_FX_PEAK]
+        run.open_stage = 0
+        run.stage = 0
     if case.p[P_MODE] == MODE_CONTINUED:
-        _start_held_phase(case.p, run, work)
+        _start_held_phase(case, run, work)
 
 
 # ---------------------------------------------------------------------------------------
@@ -1777,6 +2013,9 @@ def _case_start(case, run, work, values):
     out[O_N_STEPS] = 0.0
     out[O_N_REJECTED] = 0.0
     out[O_N_RHS] = 0.0
+    for stage in range(1, REEFED_STAGES + 1):
+        given = not math.isnan(p[P_REEF_RADIUS + stage - 1])
+        out[_reefed_slot(stage) + R_STATUS] = REEF_NOT_REACHED if given else REEF_NONE
     status = _validate(p)
     if status != ST_RUNNING:
         return status, True
@@ -1796,7 +2035,20 @@ def _case_start(case, run, work, values):
     y[Y_R] = p[P_R0]
     y[Y_W] = p[P_DRDT0]
     y[Y_GAMMA] = p[P_GAMMA0]
-    fx, ok = rhs(y, p, mu_t, inv_fr2, k0)
+    # The first stage: the phase's limits (its radius, its release), skipping the stages
+    # released at t* = 0.
+    _enter_stage(case, run, 1, 0.0)
+    run.phase = PHASE_OPENING
+    if run.r_target < 1.0 and run.r_target <= p[P_R0]:
+        # A tight stage (docs/reefing.md s. 2): the line stops the canopy in the filling
+        # phase that the model does not describe; held from the start at r_r, r0 taken as
+        # the reefed bag-strip radius.
+        run.phase = PHASE_REEFED
+        work[:, Y_PHASE] = PHASE_REEFED
+        y[Y_R] = run.r_target
+        y[Y_W] = 0.0
+        out[_reefed_slot(run.stage) + R_T_REACHED] = 0.0
+    fx, ok = model_rhs(y, model, k0)
     if not ok:
         return ST_GEOMETRY_IMPOSSIBLE, True
     start_finite = True
@@ -1816,13 +2068,9 @@ def _case_start(case, run, work, values):
     run.t1, run.f1 = 0.0, fx
     run.best_t, run.best_f = 0.0, fx
     run.t_prev, run.h_prev = 0.0, 0.0
-    # The opening's peak, kept when the held phase starts its own search.
-    run.open_t, run.open_f = np.nan, np.nan
-    # The opening phase's limits: full inflation, or t_max.
-    run.phase = PHASE_OPENING
-    run.r_target = 1.0
-    run.t_stop = p[P_T_MAX]
-    run.stop_status = ST_NOT_INFLATED_BY_T_MAX
+    # The peak of the phases before the current one, kept when a phase starts its own
+    # search.
+    run.open_t, run.open_f, run.open_stage = np.nan, np.nan, 0
     run.status = status
     run.last_failure = ST_STEP_SIZE_UNDERFLOW
     run.opening_status = ST_RUNNING
@@ -1832,6 +2080,8 @@ def _case_start(case, run, work, values):
     run.i_grid = i_grid
     run.mu_t = mu_t
     run.inv_fr2 = inv_fr2
+    if run.phase == PHASE_REEFED:
+        _track_line_force(p, run, out, 0.0, y[Y_UF], fx)
     return status, False
 
 
@@ -1849,7 +2099,7 @@ def _step_finish(lanes, l, case, run, work, steps, bands):
     model = Model(p, run.mu_t, run.inv_fr2)
     t = run.t
     h = run.h
-    held = run.phase == PHASE_HELD
+    held = run.phase != PHASE_OPENING
     err = lanes[LN_ERR * LANES + l]
     q = work[W_Q:W_Q + 4]
     y = work[W_Y]
@@ -1877,7 +2127,8 @@ def _step_finish(lanes, l, case, run, work, steps, bands):
         n_rhs += n_eval + 1
     t_end = t + theta_end * h
 
-    i_grid, n_eval = _record_history(case.grid, run.i_grid, step, t_end, model, case.hist, work)
+    i_grid, n_eval = _record_history(case.grid, run.i_grid, step, t_end, model, case.hist, work,
+                                     run.stage)
     run.i_grid = i_grid
     n_rhs += n_eval
     fx_mid = lanes[LN_FX_MID * LANES + l] if theta_end == 1.0 else np.nan
@@ -1891,6 +2142,8 @@ def _step_finish(lanes, l, case, run, work, steps, bands):
     if bands:
         _keep_step(work[BAND_CURSOR], steps, step, t_end, held, forces)
     run.n_rhs += n_rhs
+    if run.phase == PHASE_REEFED:
+        _track_line_force(p, run, case.out, t_end, y_new[Y_UF], fx_new)
 
     # Advance.
     for i in range(N_STATE):
@@ -1927,24 +2180,30 @@ def _case_end(p, run, work, out):
     out[O_FX_END] = run.f1
     best_t, best_f = run.best_t, run.best_f
     if run.phase == PHASE_HELD:
-        open_t, open_f = run.open_t, run.open_f
+        open_t, open_f, open_stage = run.open_t, run.open_f, run.open_stage
         out[O_CONTINUED_END] = status
         out[O_FX_MAX] = open_f
         out[O_T_FX_MAX] = open_t
+        _fold_phase_peak(run, out)  # the full stage's peak
         if best_f > open_f:
             out[O_FX_PEAK] = best_f
             out[O_T_FX_PEAK] = best_t
+            out[O_PEAK_STAGE] = run.stage
         else:
             out[O_FX_PEAK] = open_f
             out[O_T_FX_PEAK] = open_t
+            out[O_PEAK_STAGE] = open_stage
         if status == ST_STEP_LIMIT or status == ST_STEP_SIZE_UNDERFLOW or status == ST_NON_FINITE:
             return ST_HELD_PHASE_FAILED
         return run.opening_status
-    if run.n_steps > 0 or status == ST_INFLATED or status == ST_SLACK_LINES:
-        out[O_FX_MAX] = best_f
-        out[O_T_FX_MAX] = best_t
-        out[O_FX_PEAK] = best_f
-        out[O_T_FX_PEAK] = best_t
+    if (run.n_steps > 0 or status == ST_INFLATED or status == ST_SLACK_LINES
+            or not math.isnan(run.open_f)):
+        _fold_phase_peak(run, out)  # the whole history's peak (a single phase: its own)
+        out[O_FX_MAX] = run.open_f
+        out[O_T_FX_MAX] = run.open_t
+        out[O_FX_PEAK] = run.open_f
+        out[O_T_FX_PEAK] = run.open_t
+        out[O_PEAK_STAGE] = run.open_stage
     return status
 
 
@@ -1962,7 +2221,8 @@ def integrate(p, grid, out, hist, work):
 @njit(**JIT_OPTIONS)
 def integrate_on_grids(p, grid, out, hist, work, bands):
     """Integrate one case from t* = 0 to full inflation (r_c = 1) or another end; in the
-    continued mode, on with the canopy held at r_c = 1 to t* = (1 + post_inflation) t_i*.
+    continued mode, on with the canopy held at r_c = 1 to t* = (1 + post_inflation) t_i*;
+    through its reefed stages first, if it has any (below).
 
     Parameters
     ----------
@@ -2017,10 +2277,37 @@ def integrate_on_grids(p, grid, out, hist, work, bands):
     then the case's status is ST_HELD_PHASE_FAILED. max_steps counts the steps of both
     phases.
 
+    Reefed stages (p[P_REEF_RADIUS + i - 1], p[P_DISREEF + i - 1]; docs/reefing.md,
+    beyond [1]), in both modes: stage i is an opening towards its radius r_r (the
+    terminal event r_c = r_r instead of r_c = 1) until its release t* (t_stop =
+    min(t_max, release)); at r_c = r_r the state is projected to dr_c/dt* = 0 and the
+    canopy held there (PHASE_REEFED: :func:`rhs_held` at r_c = r_r) until the release;
+    released, Eqs. 7-10 go on from r_c = r_r, dr_c/dt* = 0 (or, released before r_r was
+    reached, from where the canopy is) towards the next stage's radius, or towards
+    r_c = 1 after the last (the full stage); each switch restarts the integrator. A
+    stage whose release is not after its start (0, or the previous release) is skipped;
+    a first stage at or below r0 (tight) starts held at r_r at t* = 0 with f_x that of
+    the held canopy at the initial speed. The full stage's held phase lasts
+    post_inflation (t_i* - full_t_start). A radius of 1 is the full opening itself
+    (reached at r_c = 1, never released; the full stage starts at its start).
+
+    The reefing line is held as a two-sided constraint: its radial force f_r
+    (:func:`line_radial_force`) is sampled at the hold's start and at the end of every
+    accepted step of the hold (the peak is the largest sample, not located between
+    them), and a slack line (f_r < 0, Eq. 9 would pull the canopy in) is not released:
+    it shows as a line-force peak at or below zero, and the canopy stays at r_r
+    (docs/reefing.md s. 3 lets it move; the kernel does not). max_steps counts the steps
+    of every phase.
+
     Results: O_FX_MAX, O_T_FX_MAX are the paper's f_x0 (the peak up to full inflation,
     or up to the end of a case that did not inflate); O_FX_PEAK, O_T_FX_PEAK the peak
     over the whole history (equal to them in the paper mode); O_*_AT_INFLATION the state
-    and f_x at r_c = 1 (from the opening's equations); O_*_END the end of the history.
+    and f_x at r_c = 1 (from the opening's equations); O_*_END the end of the history;
+    from O_REEFED, the stages' (R_*: status REEF_*, start, t* at which r_c reached r_r
+    (also for a stage whose case ended while held: status REEF_NOT_REACHED), release,
+    peak f_x and its time from the stage's start to its release or the case's end, dx_f/dt*
+    at the release, the highest f_r sampled while held and its time), the full stage's
+    start and peak (from its start to the end) and the stage of O_FX_PEAK (O_PEAK_STAGE).
     """
     # The run record is a view into ``runs``, which is used to the end (numba frees an
     # array after its last use).
@@ -2033,7 +2320,7 @@ def integrate_on_grids(p, grid, out, hist, work, bands):
     lanes = np.zeros(N_LANE_ROWS * LANES)  # one case in lane 0; the others hold none
     on = (band_grids[G_T_STAR].shape[0] + band_grids[G_TIME].shape[0]
           + band_grids[G_TIME_FACTORED].shape[0] + band_grids[G_T_NORMALIZED].shape[0] > 0)
-    while _step_ready(p, runs[0]):
+    while _case_ready(case, runs[0], work):
         load_lane(lanes, 0, p, runs[0], work, False)
         lane_step(lanes)
         if on:
@@ -2109,7 +2396,9 @@ def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
                     _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
                 case_of[l] = -1
                 continue
-        if _step_ready(batch.params[c], run):
+        g = c if own_grids else 0
+        if _case_ready(CaseIO(batch.params[c], batch.grids[g], batch.hists[g], batch.out[c]), run,
+                       work):
             break
         code = _case_end(batch.params[c], run, work, batch.out[c])
         if work[BAND_CURSOR, C_KEPT] == STEPS_OVERFLOW:

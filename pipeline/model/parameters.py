@@ -35,6 +35,8 @@ PARAMETER_SLOTS: dict[str, int] = {
     "atol": _k.P_ATOL,
     "t_max": _k.P_T_MAX,
     "max_steps": _k.P_MAX_STEPS,
+    **{f"reef_radius_{i}": _k.P_REEF_RADIUS + i - 1 for i in range(1, _k.REEFED_STAGES + 1)},
+    **{f"disreef_t_star_{i}": _k.P_DISREEF + i - 1 for i in range(1, _k.REEFED_STAGES + 1)},
 }
 #: Rows of the parameter matrix filled at a time (:func:`parameter_matrix`).
 PARAMETER_BLOCK = 2048
@@ -49,9 +51,12 @@ def mode_code(mode: str) -> int:
 
 def parameter_matrix(values: Mapping[str, float | str | np.ndarray], n_cases: int) -> np.ndarray:
     """The kernel's parameter matrix (n_cases, N_PARAMS) from every input and numerics
-    setting (numbers, or arrays of n_cases values). The mode (by name) and
-    post_inflation take their defaults where absent."""
-    slots = [(slot, values[name]) for name, slot in PARAMETER_SLOTS.items()] + [
+    setting (numbers, or arrays of n_cases values). The mode (by name), post_inflation
+    and the reefed stages' inputs (:data:`pipeline.model.inputs.REEFING_INPUT_DEFAULTS`:
+    no stage) take their defaults where absent."""
+    defaults = inputs.REEFING_INPUT_DEFAULTS
+    slots = [(slot, values[name] if name in values or name not in defaults else defaults[name])
+             for name, slot in PARAMETER_SLOTS.items()] + [
         (_k.P_R_COLLAPSE, values["collapse_fraction"] * values["r0"]),
         (_k.P_U_STALL, values["stall_velocity_ratio"]),
         (_k.P_MODE, mode_code(values.get("mode", inputs.DEFAULT_MODE))),

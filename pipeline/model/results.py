@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pipeline.model import kernel as _k
-from pipeline.model.inputs import COUNT_COLUMNS, RESULT_COLUMNS, STATUS_MEANINGS
+from pipeline.model.inputs import (
+    COUNT_COLUMNS,
+    REEFED_RESULT_COLUMNS,
+    REEFED_STAGE_STATUS_LABELS,
+    RESULT_COLUMNS,
+    STAGE_LABELS,
+    STATUS_MEANINGS,
+)
 from pipeline.model.labels import Labels
 from pipeline.model.validity import invalid_input_reasons, opening_limit
 
@@ -22,8 +29,10 @@ if TYPE_CHECKING:  # pandas takes 0.2 s to import: only the functions returning 
     import pandas as pd
 
 __all__ = ["CONTINUED_COLUMN", "CONTINUED_LABELS", "CONTINUED_STATUS_NAMES", "NOT_CONTINUED",
-           "STATUS_LABELS", "STATUS_NAMES", "Labels", "as_text", "continued_status_labels",
-           "continued_status_names", "result_columns", "result_label_columns", "results_frame", "status_labels", "status_reasons"]
+           "NO_PEAK_STAGE", "PEAK_STAGE_LABELS", "STATUS_LABELS", "STATUS_NAMES", "Labels", "as_text",
+           "continued_status_labels", "continued_status_names", "has_reefed_stage",
+           "reefed_result_columns", "result_columns", "result_label_columns", "results_frame",
+           "status_labels", "status_reasons"]
 
 #: Status of a case, by the kernel's code (meanings in :data:`pipeline.model.inputs.STATUS_MEANINGS`).
 STATUS_NAMES: dict[int, str] = {
@@ -82,12 +91,54 @@ def continued_status_names(codes: np.ndarray) -> np.ndarray:
 
 
 CONTINUED_COLUMN = list(RESULT_COLUMNS).index("continued_status")
+#: The kernel's result slots of the reefed stages' statuses (REEF_* codes).
+REEFED_STATUS_SLOTS = tuple(_k.O_REEFED + (i - 1) * _k.N_REEFED_OUT + _k.R_STATUS
+                            for i in range(1, _k.REEFED_STAGES + 1))
+#: peak_stage's names: the stages' (:data:`pipeline.model.inputs.STAGE_LABELS`, by the
+#: kernel's stage code), then NO_PEAK_STAGE for a case without a peak (invalid inputs, no
+#: step taken).
+NO_PEAK_STAGE = "none"
+PEAK_STAGE_LABELS = (*STAGE_LABELS, NO_PEAK_STAGE)
 
 
-def result_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
-    """The kernel's results (n, N_OUT) and status codes (n,) as named columns: ``status``
-    and the columns of :data:`RESULT_COLUMNS` (counts as int64, the statuses as text)."""
-    return as_text(result_label_columns(out, status))
+def _code_labels(codes: np.ndarray, names: tuple[str, ...], missing: int) -> Labels:
+    """Labels of the kernel's integer codes into ``names`` (stored as float), NaN to ``missing``."""
+    codes = np.asarray(codes, dtype=float)
+    index = np.where(np.isnan(codes), missing, np.nan_to_num(codes)).astype(np.int64)
+    return Labels(index, names)
+
+
+def has_reefed_stage(out: np.ndarray) -> bool:
+    """Whether any case of the kernel's results (n, N_OUT) has a reefed stage (a stage
+    status other than "none")."""
+    out = np.asarray(out, dtype=float)
+    return bool(out.shape[0]) and bool(np.any(out[:, list(REEFED_STATUS_SLOTS)] != _k.REEF_NONE))
+
+
+def reefed_result_columns(out: np.ndarray) -> dict[str, np.ndarray | Labels]:
+    """The reefed stages' results (:data:`pipeline.model.inputs.REEFED_RESULT_COLUMNS`) of the
+    kernel's results (n, N_OUT): the stage statuses (labels of
+    :data:`pipeline.model.inputs.REEFED_STAGE_STATUS_LABELS`) and peak_stage
+    (:data:`PEAK_STAGE_LABELS`) as :class:`Labels`, the rest float64."""
+    out = np.asarray(out, dtype=float)
+    columns: dict[str, np.ndarray | Labels] = {}
+    for j, name in enumerate(REEFED_RESULT_COLUMNS):
+        values = np.ascontiguousarray(out[:, _k.O_REEFED + j])
+        if name.endswith("_status"):
+            columns[name] = _code_labels(values, REEFED_STAGE_STATUS_LABELS, _k.REEF_NONE)
+        elif name == "peak_stage":
+            columns[name] = _code_labels(values, PEAK_STAGE_LABELS, len(STAGE_LABELS))
+        else:
+            columns[name] = values
+    return columns
+
+
+def result_columns(out: np.ndarray, status: np.ndarray, reefed: bool | None = None) -> dict[str, np.ndarray]:
+    """The kernel's results (n, N_OUT) and status codes (n,) as named columns: ``status``,
+    the columns of :data:`RESULT_COLUMNS` (counts as int64, the statuses as text) and,
+    with ``reefed`` (None: when any case has a reefed stage, :func:`has_reefed_stage`),
+    those of :data:`pipeline.model.inputs.REEFED_RESULT_COLUMNS` after them."""
+    return as_text(result_label_columns(out, status, reefed))
 
 
 def as_text(columns: Mapping[str, np.ndarray | Labels]) -> dict[str, np.ndarray]:
@@ -96,13 +147,19 @@ def as_text(columns: Mapping[str, np.ndarray | Labels]) -> dict[str, np.ndarray]
             for name, values in columns.items()}
 
 
-def result_label_columns(out: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray | Labels]:
-    """:func:`result_columns` with the statuses as :class:`Labels`."""
-    by_column = _by_column(np.asarray(out, dtype=float))
+def result_label_columns(out: np.ndarray, status: np.ndarray,
+                         reefed: bool | None = None) -> dict[str, np.ndarray | Labels]:
+    """:func:`result_columns` with the statuses as :class:`Labels`. An unreefed batch's
+    columns are those of before the reefed stages (the reefed columns only when asked for
+    or when a case has a stage)."""
+    out = np.asarray(out, dtype=float)
+    by_column = _by_column(out[:, :len(RESULT_COLUMNS)])
     columns = {"status": status_labels(status), **dict(zip(RESULT_COLUMNS, by_column, strict=True))}
     for name in COUNT_COLUMNS:
         columns[name] = columns[name].astype(np.int64)
     columns["continued_status"] = continued_status_labels(by_column[CONTINUED_COLUMN])
+    if has_reefed_stage(out) if reefed is None else reefed:
+        columns.update(reefed_result_columns(out))
     return columns
 
 
@@ -115,13 +172,15 @@ def _by_column(rows: np.ndarray, block: int = 1024) -> np.ndarray:
     return columns
 
 
-def results_frame(out: np.ndarray, status: np.ndarray, params: np.ndarray, index: pd.Index) -> pd.DataFrame:
-    """The batch's results as a DataFrame (:func:`result_columns`), with the column
+def results_frame(out: np.ndarray, status: np.ndarray, params: np.ndarray, index: pd.Index,
+                  reefed: bool | None = None) -> pd.DataFrame:
+    """The batch's results as a DataFrame (:func:`result_columns`, the reefed stages'
+    columns with ``reefed``, None: when any case has a stage), with the column
     ``status_reason`` (:func:`status_reasons`): "" for an inflated case, otherwise which
     input and which bound lie behind its status."""
     import pandas as pd
 
-    frame = pd.DataFrame(result_columns(out, status), index=index)
+    frame = pd.DataFrame(result_columns(out, status, reefed), index=index)
     frame["status_reason"] = status_reasons(params, status, out)
     return frame
 

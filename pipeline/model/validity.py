@@ -28,7 +28,7 @@ def _checks(p: np.ndarray) -> list[tuple[np.ndarray, str, int | None]]:
     c_d, c_r, b_x, b_r = col(_k.P_C_D), col(_k.P_C_R), col(_k.P_B_X), col(_k.P_B_R)
     with np.errstate(invalid="ignore"):
         return [
-            (np.isnan(p).any(axis=1), "an input is NaN", None),
+            (np.isnan(p[:, :_k.N_BASE_PARAMS]).any(axis=1), "an input is NaN", None),
             (~((0.0 < r0) & (r0 < 1.0)), "r0 must lie in (0, 1)", _k.P_R0),
             ((k_p < 0.0) | ~np.isfinite(k_p), "k_p must be finite and >= 0", _k.P_K_P),
             (k_c < 0.0, "k_c must be >= 0", _k.P_K_C),
@@ -59,7 +59,33 @@ def _checks(p: np.ndarray) -> list[tuple[np.ndarray, str, int | None]]:
             ((col(_k.P_MODE) != _k.MODE_PAPER) & (col(_k.P_MODE) != _k.MODE_CONTINUED), "unknown mode", None),
             (~((col(_k.P_POST_INFLATION) >= 0.0) & np.isfinite(col(_k.P_POST_INFLATION))),
              "post_inflation must be finite and >= 0", _k.P_POST_INFLATION),
+            *_reefing_checks(p),
         ]
+
+
+def _reefing_checks(p: np.ndarray) -> list[tuple[np.ndarray, str, int | None]]:
+    """The kernel's checks of the reefed stages, stage by stage in its order: given as
+    1..n, radii ascending in (collapse radius, 1], a release time for each."""
+    checks = []
+    below = np.maximum(p[:, _k.P_R_COLLAPSE], 0.0)
+    ended = np.zeros(p.shape[0], dtype=bool)
+    for i in range(1, _k.REEFED_STAGES + 1):
+        radius, release = p[:, _k.P_REEF_RADIUS + i - 1], p[:, _k.P_DISREEF + i - 1]
+        given = ~np.isnan(radius)
+        lower = ("collapse_fraction r0 (a stage held there would collapse at once)" if i == 1
+                 else f"reef_radius_{i - 1} (the radii ascend)")
+        checks += [
+            (given & ended, f"reef_radius_{i} is given without reef_radius_{i - 1} "
+             "(the stages given are 1..n)", _k.P_REEF_RADIUS + i - 1),
+            (given & ~(below < radius), f"reef_radius_{i} must exceed {lower}",
+             _k.P_REEF_RADIUS + i - 1),
+            (given & ~(radius <= 1.0), f"reef_radius_{i} must be at most 1", _k.P_REEF_RADIUS + i - 1),
+            (given & np.isnan(release), f"disreef_t_star_{i} must not be NaN for a stage that is given",
+             None),
+        ]
+        ended |= ~given
+        below = np.where(given, radius, below)
+    return checks
 
 
 def invalid_input_reasons(params: np.ndarray) -> np.ndarray:

@@ -104,7 +104,7 @@ def _random_lanes(rng: np.random.Generator, held: bool) -> np.ndarray:
     row(k.LN_X0, 1.5 / 0.35)
     for lane in range(n):
         at = lambda r: lanes[r * k.LANES + lane]  # noqa: E731
-        mu, inv_mass = k.held_constants(at(k.LN_KC), at(k.LN_BX), at(k.LN_MU_T))
+        mu, inv_mass = k.held_constants(at(k.LN_KC), at(k.LN_BX), at(k.LN_MU_T), 1.0)
         lanes[k.LN_HELD_MU * k.LANES + lane] = mu
         lanes[k.LN_HELD_INV_MASS * k.LANES + lane] = inv_mass
     row(k.LN_RTOL, 1e-8)

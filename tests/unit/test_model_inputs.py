@@ -131,7 +131,8 @@ def test_status_codes_index_the_status_names():
     assert sorted(api.STATUS_NAMES) == list(range(len(api.STATUS_NAMES)))
     assert set(api.STATUS_NAMES.values()) == set(inputs.STATUS_MEANINGS)
     assert set(inputs.NOT_INTEGRATED) <= set(inputs.STATUS_MEANINGS)
-    assert len(inputs.RESULT_COLUMNS) == k.N_OUT and len(inputs.HISTORY_COLUMNS) == k.N_HIST
+    assert len(inputs.RESULT_COLUMNS) + len(inputs.REEFED_RESULT_COLUMNS) == k.N_OUT
+    assert len(inputs.HISTORY_COLUMNS) == k.N_HIST
 
 
 def test_every_name_of_the_package_is_importable():
