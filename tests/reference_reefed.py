@@ -233,8 +233,8 @@ def solve_staged_reference(case: dict, stages: list[tuple[float, float]], post_i
                       else "end reached")
     for k, entry in enumerate(info):
         mine = [s for s in segments if s.stage == k and s.t1 > s.t0 and peaks]
-        peaks = [_peak(s.force, s.t0, s.t1) for s in mine]
-        best = max(peaks, key=lambda p: p[1]) if peaks else (math.nan, math.nan)
+        found = [_peak(s.force, s.t0, s.t1) for s in mine]
+        best = max(found, key=lambda p: p[1]) if found else (math.nan, math.nan)
         lines = [_peak(s.line_load, s.t0, s.t1) for s in mine if s.kind == "hold"]
         line = max(lines, key=lambda p: p[1]) if lines else (math.nan, math.nan)
         entry.update(t_fx_peak=best[0], fx_peak=best[1], t_line_peak=line[0], line_peak=line[1])

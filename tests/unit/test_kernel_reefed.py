@@ -118,27 +118,45 @@ def test_held_with_gravity_the_force_is_the_steady_reefed_drag_of_the_state():
     np.testing.assert_allclose(held["f_x"], expected, rtol=1e-12)
 
 
-def test_the_line_force_is_the_radial_equations_constraint_force():
+@pytest.mark.parametrize("case", [
+    dict(k_t=8.0, k_p=0.5, c_d=1.1, c_r=0.9, froude=15.0, gamma0=0.4),
+    dict(k_t=60.0, k_p=0.5, c_d=1.1, c_r=0.9, froude=2.0, gamma0=1.2),  # speeding up held
+], ids=["decelerating", "steep"])
+def test_the_line_force_is_the_radial_equations_constraint_force(case):
     # the kernel's line force at its peak, from the state there, by the reference's own
     # radial equation (tests/reference_reefed.hold_accelerations) and by the library
-    case = dict(k_t=8.0, k_p=0.5, c_d=1.1, c_r=0.9, froude=15.0, gamma0=0.4)
-    r_r = 0.45
-    first = inflate(**case, **_reefing([(r_r, 25.0)]))
-    t_peak = first.stages["reefed_1_t_line_force_peak"]
-    got = inflate(**case, **_reefing([(r_r, 25.0)]), history=np.array([t_peak]))
+    r_r, release = 0.45, 25.0
+    first = inflate(**case, **_reefing([(r_r, release)]))
+    s = first.stages
+    assert s["reefed_1_status"] == "reached"
+    t_peak = s["reefed_1_t_line_force_peak"]
+    assert s["reefed_1_t_reached"] <= t_peak <= release
+    got = inflate(**case, **_reefing([(r_r, release)]), history=np.array([t_peak]))
     row = got.history.iloc[0]
-    assert row["phase"] == k.PHASE_REEFED and row["r_c"] == r_r
-    y = row[["x_f", "dxf_dt", "r_c", "drc_dt", "gamma_rad"]].to_numpy(dtype=float)
+    y = row[["x_f", "dxf_dt", "r_c", "drc_dt", "gamma_rad"]].to_numpy(dtype=float, copy=True)
+    if t_peak == s["reefed_1_t_reached"]:  # the catch: the opening's state, projected
+        assert row["phase"] == k.PHASE_OPENING and row["r_c"] == pytest.approx(r_r, rel=1e-12)
+        y[2], y[3] = r_r, 0.0
+    else:
+        assert row["phase"] == k.PHASE_REEFED and row["r_c"] == r_r and row["drc_dt"] == 0.0
     c = dict(case, k_c=0.25, b_x=0.5, b_r=1.0, x0=X0)
     _, fx_ref, _, f_r_ref = hold_accelerations(y, c, r_r)
-    assert row["f_x"] == pytest.approx(fx_ref, rel=1e-12)
-    peak = got.stages["reefed_1_line_force_peak"]
+    if row["phase"] == k.PHASE_REEFED:
+        assert row["f_x"] == pytest.approx(fx_ref, rel=1e-12)
+    peak = s["reefed_1_line_force_peak"]
     assert peak > 0.0
     assert peak == pytest.approx(f_r_ref, rel=1e-9)
-    assert peak == pytest.approx(float(line_radial_force(r_r, y[1], row["f_x"], 0.9, X0)), rel=1e-9)
-    # decelerating without a steep path, the line's load falls from the catch on
-    level = inflate(k_t=8.0, k_p=0.5, c_d=1.1, c_r=0.9, **_reefing([(r_r, 25.0)]))
-    assert level.stages["reefed_1_t_line_force_peak"] == level.stages["reefed_1_t_reached"]
+    assert peak == pytest.approx(float(line_radial_force(r_r, y[1], fx_ref, 0.9, X0)), rel=1e-9)
+    # the largest of the hold: not below the line's force anywhere in it
+    hold = inflate(**case, **_reefing([(r_r, release)]),
+                   history=np.linspace(s["reefed_1_t_reached"], release, 200)[1:-1])
+    held = _held(hold)
+    assert len(held) == 198
+    f_r = line_radial_force(r_r, held["dxf_dt"], held["f_x"], 0.9, X0)
+    assert np.all(f_r <= peak * (1.0 + 1e-6))
+    # decelerating, the line's load falls from the catch on; speeding up, it rises to the release
+    expected = s["reefed_1_t_reached"] if case["froude"] > 2.0 else release
+    assert t_peak == pytest.approx(expected, rel=1e-12)
 
 
 def test_the_kernels_line_force_is_the_librarys():
@@ -241,11 +259,12 @@ def test_the_histories_give_the_phase_and_the_stage():
     h = got.history
     s = got.stages
     t = h["t"]
-    assert ((h["stage"] == 1) == (t < 15.0)).all()
-    assert ((h["stage"] == 2) == ((t >= 15.0) & (t < 30.0))).all()
-    assert ((h["stage"] == 0) == (t >= 30.0)).all()
-    held_1 = (t > s["reefed_1_t_reached"]) & (t < 15.0)
-    held_2 = (t > s["reefed_2_t_reached"]) & (t < 30.0)
+    # a grid point at a switch is the phase's that ends there
+    assert ((h["stage"] == 1) == (t <= 15.0)).all()
+    assert ((h["stage"] == 2) == ((t > 15.0) & (t <= 30.0))).all()
+    assert ((h["stage"] == 0) == (t > 30.0)).all()
+    held_1 = (t > s["reefed_1_t_reached"]) & (t <= 15.0)
+    held_2 = (t > s["reefed_2_t_reached"]) & (t <= 30.0)
     assert ((h["phase"] == k.PHASE_REEFED) == (held_1 | held_2)).all()
     assert ((h["phase"] == k.PHASE_HELD) == (t > got.t_inflation)).all()
     np.testing.assert_array_equal(h.loc[held_1, "r_c"], 0.45)
@@ -283,7 +302,7 @@ def _reefed_cases(n, seed):
         "k_p": k_p, "k_t": np.where(rng.random(n) < 0.2, np.inf, k_p * 10 ** rng.uniform(0.3, 1.5, n)),
         "c_d": c_d, "c_r": c_d * rng.uniform(0.7, 0.95, n), "b_x": rng.uniform(0.2, 1.0, n),
         "froude": np.where(rng.random(n) < 0.3, np.inf, 10 ** rng.uniform(0.7, 2.0, n)),
-        "gamma0": rng.uniform(-0.3, 1.0, n), "t_max": 400.0,
+        "gamma0": rng.uniform(-0.3, 1.0, n), "t_max": np.where(rng.random(n) < 0.2, 20.0, 400.0),
     })
     n_stages = rng.integers(0, 4, n)
     start = np.zeros(n)
