@@ -110,9 +110,12 @@ def _code_labels(codes: np.ndarray, names: tuple[str, ...], missing: int) -> Lab
 
 def has_reefed_stage(out: np.ndarray) -> bool:
     """Whether any case of the kernel's results (n, N_OUT) has a reefed stage (a stage
-    status other than "none")."""
+    status other than "none"); False for rows of the unreefed results alone (n,
+    len(RESULT_COLUMNS))."""
     out = np.asarray(out, dtype=float)
-    return bool(out.shape[0]) and bool(np.any(out[:, list(REEFED_STATUS_SLOTS)] != _k.REEF_NONE))
+    if out.ndim != 2 or out.shape[0] == 0 or out.shape[1] < _k.N_OUT:
+        return False
+    return bool(np.any(out[:, list(REEFED_STATUS_SLOTS)] != _k.REEF_NONE))
 
 
 def reefed_result_columns(out: np.ndarray) -> dict[str, np.ndarray | Labels]:

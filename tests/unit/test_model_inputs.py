@@ -26,7 +26,10 @@ def test_inflate_signature_defaults_are_the_table():
             assert parameters[name].default == expected, name
     for name, default in inputs.NUMERICS_DEFAULTS.items():
         assert parameters[name].default == default, name
-    table = {*inputs.INPUT_DEFAULTS, *inputs.NUMERICS_DEFAULTS, "history"}
+    for name, default in inputs.REEFING_INPUT_DEFAULTS.items():  # no stage: NaN radius, inf release
+        assert parameters[name].default == default or (math.isnan(default)
+                                                        and math.isnan(parameters[name].default)), name
+    table = {*inputs.INPUT_DEFAULTS, *inputs.NUMERICS_DEFAULTS, *inputs.REEFING_INPUTS, "history"}
     named = {n for n, p in parameters.items() if p.kind is not inspect.Parameter.VAR_KEYWORD}
     assert named == table  # anything else reaches **unknown, which is refused
 
