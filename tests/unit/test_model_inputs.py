@@ -26,7 +26,10 @@ def test_inflate_signature_defaults_are_the_table():
             assert parameters[name].default == expected, name
     for name, default in inputs.NUMERICS_DEFAULTS.items():
         assert parameters[name].default == default, name
-    table = {*inputs.INPUT_DEFAULTS, *inputs.NUMERICS_DEFAULTS, "history"}
+    for name, default in inputs.REEFING_INPUT_DEFAULTS.items():  # no stage: NaN radius, inf release
+        assert parameters[name].default == default or (math.isnan(default)
+                                                        and math.isnan(parameters[name].default)), name
+    table = {*inputs.INPUT_DEFAULTS, *inputs.NUMERICS_DEFAULTS, *inputs.REEFING_INPUTS, "history"}
     named = {n for n, p in parameters.items() if p.kind is not inspect.Parameter.VAR_KEYWORD}
     assert named == table  # anything else reaches **unknown, which is refused
 
@@ -131,7 +134,8 @@ def test_status_codes_index_the_status_names():
     assert sorted(api.STATUS_NAMES) == list(range(len(api.STATUS_NAMES)))
     assert set(api.STATUS_NAMES.values()) == set(inputs.STATUS_MEANINGS)
     assert set(inputs.NOT_INTEGRATED) <= set(inputs.STATUS_MEANINGS)
-    assert len(inputs.RESULT_COLUMNS) == k.N_OUT and len(inputs.HISTORY_COLUMNS) == k.N_HIST
+    assert len(inputs.RESULT_COLUMNS) + len(inputs.REEFED_RESULT_COLUMNS) == k.N_OUT
+    assert len(inputs.HISTORY_COLUMNS) == k.N_HIST
 
 
 def test_every_name_of_the_package_is_importable():
