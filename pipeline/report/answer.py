@@ -51,13 +51,15 @@ def _value(envelope: Mapping, quantity: str, key: str) -> str:
     return format_sig((envelope.get(quantity) or {}).get(key))
 
 
-def _load_table(envelope: Mapping, statistic: str, handbook: Mapping | None) -> str:
+def _load_table(envelope: Mapping, statistic: str, handbook: Mapping | None, has_design_load: bool) -> str:
+    """The first page's table; without a design load its first row says so in every column
+    (the statistic of the cases is not one: the rows below give what exists)."""
     columns = [c for c in _COLUMNS if c[0] in envelope]
     parsed = parse_key(statistic) if statistic else None
     words = (f"{format_level(parsed.level)} % / {format_level(parsed.confidence)} % upper tolerance limit"
              if parsed is not None and parsed.kind == "tolerance" else "its statistic")
     rows = [[f"design load: {words}" + (f" (`{statistic}`)" if statistic else "")]
-            + [_value(envelope, q, statistic) for q, _, _ in columns],
+            + [_value(envelope, q, statistic) if has_design_load else "none (above)" for q, _, _ in columns],
             [f"P{format_level(_LEVEL)} of the load, 95 % confidence interval"]
             + [f"{_value(envelope, q, percentile_key(_LEVEL))} "
                f"{interval_text((envelope.get(q) or {}).get(percentile_ci_key(_LEVEL)))}" for q, _, _ in columns],
@@ -109,7 +111,7 @@ def handbook_comparison(parachute_type: str | None, cases: pd.DataFrame | None) 
     return out
 
 
-def _handbook_lines(handbook: Mapping, envelope: Mapping) -> list[str]:
+def _handbook_lines(handbook: Mapping, envelope: Mapping, reefed: bool = False) -> list[str]:
     if "reason" in handbook:
         return [f"- **Handbook cross-check**: none ({handbook['reason']}).", ""]
     model = envelope.get("peak_force_model_N") or {}
@@ -125,7 +127,10 @@ def _handbook_lines(handbook: Mapping, envelope: Mapping) -> list[str]:
             f"{format_sig(model.get(percentile_key(50)))} N; P{format_level(_LEVEL)} "
             f"{format_sig(handbook['p99_865']['peak_force_N'])} N against the model's "
             f"{format_sig(model.get(percentile_key(_LEVEL)))} N. It is a cross-check, not the answer: the handbook "
-            "has neither the inflation dynamics nor the model-form uncertainty of the test evidence.", ""]
+            "has neither the inflation dynamics nor the model-form uncertainty of the test evidence."
+            + (" For this reefed opening it is the full canopy opened unreefed at the deployment's q0, which the "
+               "reefed sequence never does: the staged cross-check is under [Loads per stage](#loads-per-stage)."
+               if reefed else ""), ""]
 
 
 def _evidence_line(experiment: Mapping, envelope: Mapping, validation: Mapping | None) -> str:
@@ -189,12 +194,13 @@ def answer_section(folder: OutputFolder, figs: Mapping[str, str], validation: Ma
     kind = (exp.get("parachute") or {}).get("type")
     handbook = handbook_comparison(kind, folder.cases) if quantity == "peak_force_N" else None
     if quantity == "peak_force_N":
-        out += [_load_table(env, statistic, handbook if handbook and "reason" not in handbook else None), ""]
+        out += [_load_table(env, statistic, handbook if handbook and "reason" not in handbook else None,
+                            not math.isnan(load)), ""]
     out += [_evidence_line(exp, env, validation), _outside_line(env)]
     governing = governing_stage_line(env)  # a reefed opening only
     if governing:
         out.append(governing)
-    out += _handbook_lines(handbook, env) if handbook is not None else [""]
+    out += _handbook_lines(handbook, env, bool(exp.get("reefing"))) if handbook is not None else [""]
     if "distribution" in figs:
         out += [f"![Peak force distribution](figures/{figs['distribution']})", "",
                 "*Peak force of the inflated cases: histogram and exceedance curve with the percentiles and the "

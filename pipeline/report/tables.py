@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -10,6 +11,7 @@ import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.experiments.distributions import parse_distribution
+from pipeline.experiments.reefing import stage_field_specs
 from pipeline.experiments.schema import field_spec
 from pipeline.outputs.summary import (
     QUANTITY_LABELS,
@@ -60,8 +62,9 @@ def walk(tree: Mapping, prefix: str = "") -> list[tuple[str, Any]]:
 
 def _field_info(path: str) -> tuple[str | None, str, str]:
     """(cases.parquet column, unit, meaning) of a dotted input name, as far as known."""
+    stage = re.fullmatch(r"reefing\.stages\[(\d+)\]\.(\w+)", path)
     try:
-        spec = field_spec(path)
+        spec = stage_field_specs(int(stage.group(1)))[stage.group(2)] if stage else field_spec(path)
     except KeyError:  # not a schema field: the column is guessed from the name
         return None, "", ""
     return spec.column, ("-" if spec.unit == "1" else spec.unit), spec.doc
