@@ -77,3 +77,18 @@ def test_no_design_load_comes_first(fixture_dir, tmp_path):
     (info["dir"] / "envelope.json").write_text(json.dumps(env))
     lines = _page(info["dir"]).splitlines()
     assert lines[2].startswith("> **No design load: quick look: 400 cases")
+
+
+def test_without_a_design_load_its_row_holds_no_number(fixture_dir, tmp_path):
+    """No statistic of the cases stands in for a design load that does not exist: the row
+    says none in every column, while the model alone keeps its number."""
+    info = write_envelope_fixture(tmp_path / "none", n=2500, name="none", seed=3, n_failed=0)
+    env = json.loads((info["dir"] / "envelope.json").read_text())
+    statistic = env["design_load_statistic"]
+    env["design_load_N"] = None
+    env["design_load_reason"] = "no evidence carries to this opening"
+    (info["dir"] / "envelope.json").write_text(json.dumps(env))
+    lines = _page(info["dir"]).splitlines()
+    row = next(line for line in lines if line.startswith("| design load:"))
+    assert row.count("none (above)") == row.count("|") - 2
+    assert format_sig(env["peak_force_N"][statistic]) not in row
