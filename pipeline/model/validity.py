@@ -75,8 +75,8 @@ def _reefing_checks(p: np.ndarray) -> list[tuple[np.ndarray, str, int | None]]:
         lower = ("collapse_fraction r0 (a stage held there would collapse at once)" if i == 1
                  else f"reef_radius_{i - 1} (the radii ascend)")
         checks += [
-            (given & ended, f"reef_radius_{i} is given without reef_radius_{i - 1} "
-             "(the stages given are 1..n)", _k.P_REEF_RADIUS + i - 1),
+            (given & ended, f"reef_radius_{i} is given without reef_radius_{i - 1} (the stages given are 1..n)",
+             _k.P_REEF_RADIUS + i - 1),
             (given & ~(below < radius), f"reef_radius_{i} must exceed {lower}",
              _k.P_REEF_RADIUS + i - 1),
             (given & ~(radius <= 1.0), f"reef_radius_{i} must be at most 1", _k.P_REEF_RADIUS + i - 1),

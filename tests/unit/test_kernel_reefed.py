@@ -318,21 +318,24 @@ def _reefed_cases(n, seed):
 
 
 def test_a_reefed_case_in_a_batch_has_the_bits_of_the_case_alone():
+    # the batch's lanes (a held reefed canopy takes its steps on the scalar side, the rest
+    # in the lanes' ordinary steps) against each case through inflate, every step scalar
     cases = _reefed_cases(300, seed=3)
-    params = np.ascontiguousarray(api.batch_parameters(cases, mode="continued"))
-    out = np.empty((len(cases), k.N_OUT))
-    status = np.empty(len(cases), dtype=np.int64)
-    k.integrate_batch(params, out, status, 3)
-    for i in range(len(cases)):
-        alone = np.empty(k.N_OUT)
-        code = k.integrate(params[i], np.empty(0), alone, np.empty((0, k.N_HIST)), k.new_work())
-        assert code == status[i], i
-        same = (out[i] == alone) | (np.isnan(out[i]) & np.isnan(alone))
-        assert same.all(), (i, np.flatnonzero(~same))
-    labels = api.results_frame(out, status, params, cases.index)
+    batch = inflate_batch(cases)
+    numbers = [n for n in (*RESULT_COLUMNS, *REEFED_RESULT_COLUMNS)
+               if n not in ("continued_status", "peak_stage") and not n.endswith("_status")]
+    for i, row in enumerate(cases.to_dict("records")):
+        alone = inflate(**row)
+        got = batch.iloc[i]
+        assert got["status"] == alone.status and got["peak_stage"] == alone.stages["peak_stage"], i
+        for name in numbers:
+            mine = alone.stages[name] if name in REEFED_RESULT_COLUMNS else getattr(alone, name)
+            assert got[name] == mine or (math.isnan(got[name]) and math.isnan(mine)), (i, name)
+        for stage in (1, 2, 3):
+            assert got[f"reefed_{stage}_status"] == alone.stages[f"reefed_{stage}_status"], i
     seen = set()
-    for i in (1, 2, 3):
-        seen |= set(labels[f"reefed_{i}_status"])
+    for stage in (1, 2, 3):
+        seen |= set(batch[f"reefed_{stage}_status"])
     assert seen == set(REEFED_STAGE_STATUS_LABELS)
 
 
