@@ -345,7 +345,9 @@ def inflate_batch(cases: pd.DataFrame, mode: str = inputs.DEFAULT_MODE, **settin
     Returns
     -------
     DataFrame with the index and order of ``cases``: ``status``, the columns of
-    :data:`RESULT_COLUMNS` and ``status_reason`` (:func:`results_frame`). The
+    :data:`RESULT_COLUMNS`, those of :data:`pipeline.model.inputs.REEFED_RESULT_COLUMNS`
+    when a case has a reefed stage (columns ``reef_radius_i``, ``disreef_t_star_i``), and
+    ``status_reason`` (:func:`results_frame`). The
     thread count is numba's (``numba.set_num_threads``);
     the numbers do not depend on it.
     """
@@ -435,7 +437,7 @@ def inflate_batch_history(
 
     Returns
     -------
-    (results DataFrame, history array of shape (n, m, 8) with the columns of
+    (results DataFrame, history array of shape (n, m, 9) with the columns of
     :data:`HISTORY_COLUMNS`; NaN where a case had ended or, when normalized, where a case
     did not inflate).
     """
@@ -448,7 +450,7 @@ def run_kernel_history(params: np.ndarray, grid: np.ndarray,
                        normalized: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Results and time histories of every row of a parameter matrix
     (:func:`batch_parameters`) on a grid (as for :func:`inflate_batch_history`); returns
-    (results, status codes, history array of shape (n, m, 8))."""
+    (results, status codes, history array of shape (n, m, 9))."""
     grid = np.asarray(grid, dtype=float)
     n = params.shape[0]
     if normalized:
