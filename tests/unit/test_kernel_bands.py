@@ -413,3 +413,23 @@ def test_model_bands_are_sized_from_the_models_own_peak_not_the_factored_load(tm
     np.testing.assert_allclose(grids["three"].log_force_factored_min,
                                np.log(FACTORED_LOW_FRACTION * 3.0 * peak_model.min()))
     assert grids["three"].factored_relative_accuracy <= 0.005
+
+
+def test_one_pass_gives_the_bands_of_reefed_histories():
+    # reefed stages (held at r_r on the scalar side, released, skipped): the band pass's
+    # force on its grids is the recorded histories'
+    cases, time_to_t_star, force_scale, axes, edges = _setup(240, "continued")
+    rng = np.random.default_rng(9)
+    release = rng.uniform(2.0, 30.0, len(cases))
+    cases = cases.assign(reef_radius_1=rng.uniform(0.2, 0.35, len(cases)), disreef_t_star_1=release,
+                         reef_radius_2=0.6,
+                         disreef_t_star_2=np.where(rng.random(len(cases)) < 0.2, release,
+                                                   release + rng.uniform(1.0, 30.0, len(cases))))
+    counts = _zero_counts(axes, edges)
+    results = inflate_batch_bands(cases, axes[0], axes[1], time_to_t_star, axes[2],
+                                  force_scale, *edges, counts, mode="continued")
+    pd.testing.assert_frame_equal(results, inflate_batch(cases), check_exact=True)
+    assert set(results["reefed_2_status"]) >= {"reached", "skipped"}
+    reference = _reference_counts(cases, time_to_t_star, force_scale, axes, edges, "continued")
+    for got, want in zip(_as_bands(counts, edges, len(cases)), reference, strict=True):
+        _same(got, want)

@@ -379,3 +379,16 @@ def test_the_kernels_reefed_layout_is_the_tables():
         i = int(name[-1])
         slot = (k.P_REEF_RADIUS if name.startswith("reef_radius") else k.P_DISREEF) + i - 1
         assert api.PARAMETER_SLOTS[name] == slot
+
+
+def test_a_slack_reefing_line_shows_as_its_peak_and_the_canopy_stays_held():
+    # C_R below C_D / (2 cos theta): Eq. 9 would pull the held canopy in (the reference
+    # lets it shrink); the kernel keeps it at r_r and reports the line's force, below zero
+    r_r = 0.2
+    got = inflate(k_t=math.inf, k_p=1.0, c_d=1.1, c_r=0.45, froude=math.inf, r0=0.2,
+                  collapse_fraction=0.5, t_max=5.0, **_reefing([(r_r, 50.0)]),
+                  history=np.linspace(0.0, 5.0, 11))
+    expected = float(line_radial_force(r_r, 1.0, 1.1 * r_r**2, 0.45, X0))
+    assert expected < 0.0
+    assert got.stages["reefed_1_line_force_peak"] == pytest.approx(expected, rel=1e-12)
+    assert (got.history["r_c"] == r_r).all() and (got.history["phase"] == k.PHASE_REEFED).all()
