@@ -392,3 +392,20 @@ def test_a_slack_reefing_line_shows_as_its_peak_and_the_canopy_stays_held():
     assert expected < 0.0
     assert got.stages["reefed_1_line_force_peak"] == pytest.approx(expected, rel=1e-12)
     assert (got.history["r_c"] == r_r).all() and (got.history["phase"] == k.PHASE_REEFED).all()
+
+
+def test_the_paper_mode_stops_at_full_inflation_after_the_same_stages():
+    # the stages before r_c = 1 do not depend on the mode; the paper mode has no held phase
+    case = dict(k_t=20.0, k_p=0.5, c_d=1.1, c_r=0.85, **_reefing([(0.22, 10.0), (0.6, 25.0)]))
+    paper, continued = inflate(**case, mode="paper"), inflate(**case)
+    assert paper.status == continued.status == "inflated"
+    assert paper.continued_status == "not_continued" and paper.t_end == paper.t_inflation
+    for name in ("t_inflation", "fx_max", "t_fx_max"):
+        assert getattr(paper, name) == getattr(continued, name), name
+    for name in REEFED_RESULT_COLUMNS:
+        if name.startswith("reefed_"):
+            a, b = paper.stages[name], continued.stages[name]
+            assert a == b or (a != a and b != b), name
+    assert paper.fx_peak == paper.fx_max == max(paper.stages["reefed_1_fx_peak"],
+                                                paper.stages["reefed_2_fx_peak"],
+                                                paper.stages["full_fx_peak"])
