@@ -318,21 +318,24 @@ def _reefed_cases(n, seed):
 
 
 def test_a_reefed_case_in_a_batch_has_the_bits_of_the_case_alone():
+    # the batch's lanes (a held reefed canopy takes its steps on the scalar side, the rest
+    # in the lanes' ordinary steps) against each case through inflate, every step scalar
     cases = _reefed_cases(300, seed=3)
-    params = np.ascontiguousarray(api.batch_parameters(cases, mode="continued"))
-    out = np.empty((len(cases), k.N_OUT))
-    status = np.empty(len(cases), dtype=np.int64)
-    k.integrate_batch(params, out, status, 3)
-    for i in range(len(cases)):
-        alone = np.empty(k.N_OUT)
-        code = k.integrate(params[i], np.empty(0), alone, np.empty((0, k.N_HIST)), k.new_work())
-        assert code == status[i], i
-        same = (out[i] == alone) | (np.isnan(out[i]) & np.isnan(alone))
-        assert same.all(), (i, np.flatnonzero(~same))
-    labels = api.results_frame(out, status, params, cases.index)
+    batch = inflate_batch(cases)
+    numbers = [n for n in (*RESULT_COLUMNS, *REEFED_RESULT_COLUMNS)
+               if n not in ("continued_status", "peak_stage") and not n.endswith("_status")]
+    for i, row in enumerate(cases.to_dict("records")):
+        alone = inflate(**row)
+        got = batch.iloc[i]
+        assert got["status"] == alone.status and got["peak_stage"] == alone.stages["peak_stage"], i
+        for name in numbers:
+            mine = alone.stages[name] if name in REEFED_RESULT_COLUMNS else getattr(alone, name)
+            assert got[name] == mine or (math.isnan(got[name]) and math.isnan(mine)), (i, name)
+        for stage in (1, 2, 3):
+            assert got[f"reefed_{stage}_status"] == alone.stages[f"reefed_{stage}_status"], i
     seen = set()
-    for i in (1, 2, 3):
-        seen |= set(labels[f"reefed_{i}_status"])
+    for stage in (1, 2, 3):
+        seen |= set(batch[f"reefed_{stage}_status"])
     assert seen == set(REEFED_STAGE_STATUS_LABELS)
 
 
@@ -376,3 +379,33 @@ def test_the_kernels_reefed_layout_is_the_tables():
         i = int(name[-1])
         slot = (k.P_REEF_RADIUS if name.startswith("reef_radius") else k.P_DISREEF) + i - 1
         assert api.PARAMETER_SLOTS[name] == slot
+
+
+def test_a_slack_reefing_line_shows_as_its_peak_and_the_canopy_stays_held():
+    # C_R below C_D / (2 cos theta): Eq. 9 would pull the held canopy in (the reference
+    # lets it shrink); the kernel keeps it at r_r and reports the line's force, below zero
+    r_r = 0.2
+    got = inflate(k_t=math.inf, k_p=1.0, c_d=1.1, c_r=0.45, froude=math.inf, r0=0.2,
+                  collapse_fraction=0.5, t_max=5.0, **_reefing([(r_r, 50.0)]),
+                  history=np.linspace(0.0, 5.0, 11))
+    expected = float(line_radial_force(r_r, 1.0, 1.1 * r_r**2, 0.45, X0))
+    assert expected < 0.0
+    assert got.stages["reefed_1_line_force_peak"] == pytest.approx(expected, rel=1e-12)
+    assert (got.history["r_c"] == r_r).all() and (got.history["phase"] == k.PHASE_REEFED).all()
+
+
+def test_the_paper_mode_stops_at_full_inflation_after_the_same_stages():
+    # the stages before r_c = 1 do not depend on the mode; the paper mode has no held phase
+    case = dict(k_t=20.0, k_p=0.5, c_d=1.1, c_r=0.85, **_reefing([(0.22, 10.0), (0.6, 25.0)]))
+    paper, continued = inflate(**case, mode="paper"), inflate(**case)
+    assert paper.status == continued.status == "inflated"
+    assert paper.continued_status == "not_continued" and paper.t_end == paper.t_inflation
+    for name in ("t_inflation", "fx_max", "t_fx_max"):
+        assert getattr(paper, name) == getattr(continued, name), name
+    for name in REEFED_RESULT_COLUMNS:
+        if name.startswith("reefed_"):
+            a, b = paper.stages[name], continued.stages[name]
+            assert a == b or (a != a and b != b), name
+    assert paper.fx_peak == paper.fx_max == max(paper.stages["reefed_1_fx_peak"],
+                                                paper.stages["reefed_2_fx_peak"],
+                                                paper.stages["full_fx_peak"])
