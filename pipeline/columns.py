@@ -93,7 +93,8 @@ MEANINGS: dict[str, str] = {
     "drc_dt": "dr_c / dt*",
     "gamma_rad": "trajectory angle, positive below the horizontal",
     "f_x": "line-force coefficient F / (q_0 S_p)",
-    "phase": "0 during the opening, 1 held at full inflation (continued mode)",
+    "phase": "0 opening, 1 held at full inflation (continued mode), 2 held at a reefed radius by the reefing line",
+    "stage": "the stage: 0 the full opening (every case of an unreefed experiment), i the reefed stage i",
     "force_N": "line force",
     # envelope.parquet
     "axis": "the band's horizontal axis: t_star, time_s or t_normalized",

@@ -28,7 +28,7 @@ from pipeline.physics.dimensional import force_scale
 #: Columns of histories.parquet, with units.
 HISTORY_UNITS = {"case_id": "1", "selection": "", "t": "1", "time_s": "s", "t_normalized": "1",
                  "x_f": "1", "dxf_dt": "1", "r_c": "1", "drc_dt": "1", "gamma_rad": "rad",
-                 "f_x": "1", "phase": "1", "force_N": "N", "x0": "1", "rp_m": "m",
+                 "f_x": "1", "phase": "1", "stage": "1", "force_N": "N", "x0": "1", "rp_m": "m",
                  "velocity_m_s": "m/s"}
 
 
