@@ -18,7 +18,9 @@ finished or was computed from other cases than the ``cases.parquet`` beside them
 
 from __future__ import annotations
 
+import hashlib
 import os
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +28,7 @@ from pipeline.contracts.parts import check_parquet_file, check_simulation_files,
 from pipeline.errors import InputError, require_upstream
 from pipeline.io import read_json_object
 
-__all__ = ["CASES_FILE", "MANIFEST_FILE", "PLAN_FILE", "cases_digest", "cases_entry",
+__all__ = ["CASES_FILE", "MANIFEST_FILE", "PLAN_FILE", "cases_digest", "cases_entry", "code_digest",
            "check_results_match_cases"]
 
 #: Files inside an output folder DIR.
@@ -50,6 +52,23 @@ def cases_entry(path: str | os.PathLike) -> dict[str, Any]:
     """The ``cases`` entry of a plan: the file's name, size [bytes] and content hash."""
     p = Path(path)
     return {"path": p.name, "size": p.stat().st_size, "sha256": cases_digest(p)}
+
+
+def code_digest(root: str | os.PathLike, sources: Iterable[str]) -> str:
+    """SHA-256 (hex) of the Python sources that compute a simulation's parts: each file's
+    path relative to ``root`` and its bytes, in path order. ``sources`` are files or
+    folders (every ``*.py`` below) relative to ``root``. A plan carries it, so that parts
+    computed by other code are never resumed from (their numbers may differ)."""
+    base = Path(root)
+    files: set[Path] = set()
+    for name in sources:
+        path = base / name
+        files.update(path.rglob("*.py") if path.is_dir() else [path])
+    digest = hashlib.sha256()
+    for path in sorted(files, key=lambda p: p.relative_to(base).as_posix()):
+        digest.update(path.relative_to(base).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
 
 
 def check_results_match_cases(out_dir: str | os.PathLike, verify: bool = False) -> dict[str, Any]:

@@ -41,7 +41,7 @@ from typing import Any
 
 from pipeline.contracts.experiment import read_experiment_record
 from pipeline.contracts.parts import parquet_record
-from pipeline.contracts.plan import cases_entry
+from pipeline.contracts.plan import cases_entry, code_digest
 from pipeline.errors import INTERRUPTED_EXIT_CODE, InputError
 from pipeline.model.inputs import MODES
 from pipeline.montecarlo import store
@@ -53,6 +53,13 @@ from pipeline.params import load_params, settings_from_params
 __all__ = ["SimulationInterrupted", "SimulationSettings", "simulate", "simulate_stage_settings",
            "simulation_settings"]
 
+
+#: The package's root and the sources (relative to it) that compute a simulation's parts:
+#: the model, the Monte Carlo, the physics and the statistics it runs, with the files they
+#: read. Their digest is in the plan: a run never resumes from parts other code computed.
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+SIMULATION_SOURCES = ("model", "montecarlo", "physics", "stats", "contracts", "coefficients.py",
+                      "drag_table.py", "io.py")
 
 class SimulationInterrupted(Exception):
     """Ctrl-C during :func:`simulate`; the message says how many chunks were kept."""
@@ -212,7 +219,8 @@ def _run(out: Path, n_cases: int, chunks: list[tuple[int, int, int]],
                                       settings.band_relative_accuracy)
     plan = {"cases": entry.result(), "n_cases": n_cases,
             "settings": asdict(settings), "grids": asdict(grids),
-            "band_part_fields": list(BAND_PART_FIELDS)}
+            "band_part_fields": list(BAND_PART_FIELDS),
+            "code": code_digest(PACKAGE_ROOT, SIMULATION_SOURCES)}
     listed = store.prepare(out, plan)
     done = store.done_chunks(out, chunks, listed, verify=verify, log=log)
     todo = [(str(cases_path), str(out), i, lo, hi, asdict(grids), settings.n_highest)

@@ -20,8 +20,9 @@ it (cheap checks for the parts a complete manifest listed, the full hash for the
 or for all with ``verify``), so a run killed at any point and started again recomputes
 only the unfinished chunks, and a damaged part (a failed copy, a full disk) is computed
 again, with one line that says so. ``_plan.json`` records the cases file's
-content hash (:mod:`pipeline.contracts.plan`), the chunk plan and the band settings; a
-different plan clears the folder first. Nothing in the folder varies from run to run: the
+content hash (:mod:`pipeline.contracts.plan`), the chunk plan, the band settings and the
+digest of the code that computes the parts (``code``); a different plan, the code's
+included, clears the folder first. Nothing in the folder varies from run to run: the
 same cases and settings give byte-identical files.
 """
 

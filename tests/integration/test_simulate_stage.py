@@ -2,6 +2,7 @@
 results folders from run to run; resumption after kill -9, Ctrl-C or a copied cases file;
 dask workers started elsewhere; failed cases kept with their status; refusals."""
 
+import importlib
 import json
 import math
 import os
@@ -479,3 +480,47 @@ def test_refuses_an_unknown_mode(sampled, tmp_path, capsys):
     out = _copy_cases(sampled, tmp_path / "badmode")
     assert main(["simulate", "--out", str(out), "--params", _params(tmp_path, mode="extended")]) == 2
     assert "simulate.mode" in capsys.readouterr().err
+
+
+def test_parts_of_other_code_are_computed_again_not_resumed(sampled, tmp_path, monkeypatch, capsys):
+    """A finished run, then the same cases and settings under a changed simulation code
+    (its digest in the plan): every chunk is computed again, none resumed, and the result
+    is the same dataset (here the change is only in the digest)."""
+    simulate_module = importlib.import_module("pipeline.montecarlo.simulate")
+
+    out = _copy_cases(sampled, tmp_path / "run")
+    params = _params(tmp_path, chunk_size=512)
+    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    first = _outputs(out)
+    capsys.readouterr()
+    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    assert "resuming" in capsys.readouterr().out  # the same code: the finished chunks are kept
+
+    real = simulate_module.code_digest
+    monkeypatch.setattr(simulate_module, "code_digest", lambda root, sources: "0" * 64)
+    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    assert "resuming" not in capsys.readouterr().out
+    plan = json.loads((out / "results" / "_plan.json").read_text())
+    assert plan["code"] == "0" * 64
+    monkeypatch.setattr(simulate_module, "code_digest", real)
+    assert main(["simulate", "--out", str(out), "--params", params]) == 0
+    assert _outputs(out) == first
+
+
+def test_the_code_digest_follows_every_source_byte_and_name(tmp_path):
+    from pipeline.contracts.plan import code_digest
+
+    (tmp_path / "pkg" / "sub").mkdir(parents=True)
+    (tmp_path / "pkg" / "a.py").write_text("x = 1\n")
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 2\n")
+    (tmp_path / "c.py").write_text("z = 3\n")
+    (tmp_path / "pkg" / "notes.txt").write_text("not code")
+    base = code_digest(tmp_path, ["pkg", "c.py"])
+    assert code_digest(tmp_path, ["c.py", "pkg"]) == base  # the order of the list is not the code's
+    (tmp_path / "pkg" / "notes.txt").write_text("changed")
+    assert code_digest(tmp_path, ["pkg", "c.py"]) == base  # only Python sources count
+    (tmp_path / "pkg" / "sub" / "b.py").write_text("y = 3\n")
+    changed = code_digest(tmp_path, ["pkg", "c.py"])
+    assert changed != base
+    (tmp_path / "pkg" / "sub" / "b.py").rename(tmp_path / "pkg" / "sub" / "d.py")
+    assert code_digest(tmp_path, ["pkg", "c.py"]) not in (base, changed)
