@@ -333,13 +333,14 @@ stages:
         - pipeline/recording
         - pipeline/stats
       outs:
-        # recording.json describes the recording by its inputs. The .rrd is a plain output
-        # (in git, as the metrics): `git checkout`, `dvc exp apply` and `dvc exp run --temp`
-        # bring the recording of the outputs beside it, never an older one. Its bytes differ
-        # between writes (Rerun's row ids carry the time), so only a change of its inputs
-        # may rewrite it: a clean clone's `dvc repro` finds it with its inputs unchanged and
-        # leaves it, and dvc.lock, as committed.
-        - outputs/${item}/recording.json
+        # recording.json describes the recording by its inputs. Both are plain outputs (in
+        # git, as the metrics): `git checkout`, `dvc exp apply` and `dvc exp run --temp`
+        # bring the recording of the outputs beside it, never an older one. The .rrd's bytes
+        # differ between writes (Rerun's row ids carry the time), so only a change of its
+        # inputs may rewrite it: a clean clone's `dvc repro` finds both outputs there and
+        # the inputs unchanged, and leaves them, and dvc.lock, as committed.
+        - outputs/${item}/recording.json:
+            cache: false
         - outputs/${item}/${item}.rrd:
             cache: false
 
