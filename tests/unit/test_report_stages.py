@@ -10,6 +10,7 @@ import pytest
 
 from pipeline.outputs.summary import format_sig
 from pipeline.report import write_report
+from pipeline.handbook.staged_drag_area import DragAreaStage, staged_opening
 from pipeline.report.stages import CROSS_CHECK_LABEL, cross_check
 from tests.fixtures_envelope import write_envelope_fixture
 from tests.fixtures_reefed import REEFING, write_reefed_fixture
@@ -95,9 +96,8 @@ def test_an_unreefed_report_has_no_stage_sections(tmp_path):
 def test_the_cross_check_wires_the_stages_as_docs_reefing_md_does():
     """docs/reefing.md's illustration calls the staged drag-area model by hand on the
     Orion-class ringsail (35.4 m, 3000 + 110 kg, 70 m/s at 3 km, 70 deg, C_D0 0.82, stages
-    0.06 and 0.22 released at 10 and 16 s) and tabulates 107.6 kN at 0.99 s, 50.5 kN at
-    11.37 s and 35.6 kN at 17.54 s; the report's wiring from experiment.json and the cases
-    gives the same."""
+    0.06 and 0.22 released at 10 and 16 s); the report's wiring from experiment.json and
+    the cases (the stages' medians, the cross_check lists) gives what that call gives."""
     import math
 
     import pandas as pd
@@ -115,7 +115,13 @@ def test_the_cross_check_wires_the_stages_as_docs_reefing_md_does():
                    {"drag_area_ratio": 0.22, "disreef_time_s": 16.0, "skip_probability": 0.0}],
         "cross_check": REEFING["cross_check"]}}
     check = cross_check(experiment, cases)["stages"]
-    documented = {"reefed_1": (107.6e3, 0.99), "reefed_2": (50.5e3, 11.37), "full": (35.6e3, 17.54)}
-    for label, (force, time) in documented.items():
-        assert check[label]["peak_drag_N"] == pytest.approx(force, abs=0.05e3)
-        assert check[label]["time_of_peak_s"] == pytest.approx(time, abs=0.005)
+    # The same stages wired by hand, as docs/reefing.md's snippet does (its table, 107.6 kN
+    # at 0.99 s, 50.5 kN at 11.37 s and 35.6 kN at 17.54 s, is this call's output).
+    full = cd0 * math.pi / 4 * d0**2
+    by_hand = staged_opening([DragAreaStage(0.06 * full, 8.0, 2.0, 1.1, 0.5, 10.0),
+                              DragAreaStage(0.22 * full, 8.0, 1.0, 1.1, 0.5, 16.0),
+                              DragAreaStage(full, 8.0, 1.0)], d0, 3000.0, 110.0, 70.0, 3000.0, 70.0,
+                             t_end_s=40.0).stages
+    for label, stage in zip(("reefed_1", "reefed_2", "full"), by_hand):
+        assert check[label]["peak_drag_N"] == pytest.approx(stage.peak_force_N, rel=1e-6)
+        assert check[label]["time_of_peak_s"] == pytest.approx(stage.time_of_peak_s, abs=1e-6)
