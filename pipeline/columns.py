@@ -97,7 +97,8 @@ MEANINGS: dict[str, str] = {
     "stage": "the stage: 0 the full opening (every case of an unreefed experiment), i the reefed stage i",
     "force_N": "line force",
     # envelope.parquet
-    "axis": "the band's horizontal axis: t_star, time_s or t_normalized",
+    "axis": "the band's horizontal axis: t_star, time_s or t_normalized; a reefed experiment's "
+            "stages also t_normalized_<stage> ((t - the stage's start) / its own inflation time)",
     "quantity": "the banded quantity: f_x, force_N (the model's) or force_factored_N (with model form)",
     "x": "grid point on the row's axis, in x_unit",
     "x_unit": "unit of x on this row",

@@ -127,8 +127,27 @@ def write_reefed_fixture(out_dir: str | Path, n: int = 4000, seed: int = 3, n_sk
     histories.to_parquet(d / "histories.parquet", index=False)
     envelope = envelope_metrics(results, seed=seed)
     inputs = [spec["column"] for spec in experiment["dispersions"].values()]
-    write_envelope_files(d, envelope, fx["bands"], convergence_table(results),
+    bands = stage_bands(fx["bands"])
+    write_envelope_files(d, envelope, bands, convergence_table(results),
                          sensitivity_table(cases, results, inputs))
     return {**fx, "envelope": envelope, "results": results, "cases": cases, "stage_inputs": built,
-            "histories": histories,
+            "histories": histories, "bands": bands,
             "experiment": experiment}
+
+
+#: The per-stage t / t_i bands of the fixture: the whole case's, scaled by these factors.
+STAGE_BAND_FACTORS = {"reefed_1": 0.9, "reefed_2": 1.1, "full": 0.4}
+
+
+def stage_bands(bands: pd.DataFrame) -> pd.DataFrame:
+    """envelope.parquet's bands with a reefed experiment's per-stage t / t_i bands
+    (``t_normalized_<stage>``): the whole case's t / t_i rows, their values times
+    :data:`STAGE_BAND_FACTORS` (the construction's, so that the stages differ)."""
+    whole = bands[bands["axis"] == "t_normalized"]
+    percentiles = [c for c in bands.columns if c.startswith("p") and c[1:2].isdigit()]
+    rows = []
+    for stage, factor in STAGE_BAND_FACTORS.items():
+        part = whole.assign(axis=f"t_normalized_{stage}")
+        part[percentiles] = part[percentiles] * factor
+        rows.append(part)
+    return pd.concat([bands, *rows], ignore_index=True)

@@ -376,7 +376,8 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
                         time_to_t_star: np.ndarray, grid_t_normalized: np.ndarray,
                         force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
                         counts: Sequence[np.ndarray], factored: FactoredBands | None = None,
-                        mode: str = inputs.DEFAULT_MODE, **settings: float | str) -> pd.DataFrame:
+                        stage_axes: int = 0, mode: str = inputs.DEFAULT_MODE,
+                        **settings: float | str) -> pd.DataFrame:
     """:func:`inflate_batch`, and the histograms of every case's force on band grids,
     from one integration per case (dense output at the grid points).
 
@@ -398,6 +399,9 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
         case had ended), the layout of :meth:`pipeline.stats.QuantileBands.from_counts`.
     factored : the force with each case's model-form factors, counted as well
         (:class:`FactoredBands`); None: only the model's.
+    stage_axes : the per-stage t / t_i axes after the whole case's, for reefed cases: 0,
+        or their reefed stages + 1; each stage's force at (t* - its start) / its own
+        inflation time, up to its release (:func:`pipeline.model.band_pass.run_kernel_bands`).
 
     Returns
     -------
@@ -405,7 +409,8 @@ def inflate_batch_bands(cases: pd.DataFrame, grid_t_star: np.ndarray, grid_time:
     """
     params = batch_parameters(cases, mode=mode, **settings)
     out, status = run_kernel_bands(params, grid_t_star, grid_time, time_to_t_star, grid_t_normalized,
-                                   force_scale, fx_edges, force_edges, counts, factored=factored)
+                                   force_scale, fx_edges, force_edges, counts, factored=factored,
+                                   stage_axes=stage_axes)
     return results_frame(out, status, params, cases.index)
 
 

@@ -42,13 +42,17 @@ def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.
                      force_scale: np.ndarray, fx_edges: np.ndarray, force_edges: np.ndarray,
                      counts: Sequence[np.ndarray], out: np.ndarray | None = None,
                      status: np.ndarray | None = None, factored: FactoredBands | None = None,
+                     stage_axes: int = 0,
                      steps_capacity: int = _k.STEPS_CAPACITY) -> tuple[np.ndarray, np.ndarray]:
     """The band kernel of :func:`inflate_batch_bands` (whose arguments these are) on a
     parameter matrix (:func:`batch_parameters`); returns (results, status codes) as
     :func:`run_kernel`, written into ``out`` (float64, C-contiguous (n, N_OUT)) and
     ``status`` (int64 (n,)) when given (rows of a larger table, without a copy).
     ``steps_capacity``: the steps a lane's buffer holds at first (the results and counts
-    do not depend on it)."""
+    do not depend on it). ``stage_axes``: the per-stage t / t_i axes counted after the
+    whole case's, 0 or the cases' reefed stages + 1 (each reefed stage's, then the full
+    stage's; :func:`pipeline.model.kernel._replay_stage_bands`): the t / t_i histograms
+    then have (1 + stage_axes) x len(grid_t_normalized) rows, an axis after another."""
     params = np.ascontiguousarray(params, dtype=float)
     n = params.shape[0]
     if out is None or status is None:
@@ -73,10 +77,14 @@ def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.
         time_factored = time
         log_edges = np.ascontiguousarray(factored.log_force_edges, dtype=float)
     edges = tuple(np.ascontiguousarray(e, dtype=float) for e in (fx_edges, force_edges)) + (log_edges,)
+    if stage_axes not in (0, *range(2, _k.REEFED_STAGES + 2)):
+        raise ValueError(f"stage_axes: expected 0 or 2 to {_k.REEFED_STAGES + 1} (the reefed stages + 1), "
+                         f"got {stage_axes!r}")
+    normalized_rows = (1 + stage_axes) * t_normalized.size
     expected = [(t_star.size, edges[0].size), (time.size, edges[1].size),
-                (t_normalized.size, edges[0].size), (t_normalized.size, edges[1].size)]
+                (normalized_rows, edges[0].size), (normalized_rows, edges[1].size)]
     if factored is not None:
-        expected += [(time.size, log_edges.size), (t_normalized.size, log_edges.size)]
+        expected += [(time.size, log_edges.size), (normalized_rows, log_edges.size)]
     if len(counts) != len(expected):
         raise ValueError(f"counts: expected {len(expected)} arrays, got {len(counts)}")
     blocks = counts[0].shape[0]

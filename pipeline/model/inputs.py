@@ -269,6 +269,30 @@ REEFING_INPUT_UNITS: dict[str, str] = {
     **{f"reef_radius_{i}": "1" for i in range(1, REEFED_STAGES_MAX + 1)},
     **{f"disreef_t_star_{i}": "1" for i in range(1, REEFED_STAGES_MAX + 1)},
 }
+#: The t / t_i axis over the whole case (t_i its time to full inflation).
+NORMALIZED_AXIS = "t_normalized"
+#: A stage's own t / t_i axis (reefed experiments): (t - the stage's start) / its own
+#: inflation time, for a stage label of :data:`STAGE_LABELS`.
+STAGE_NORMALIZED_AXIS = "t_normalized_{stage}"
+
+
+def stage_normalized_axes(reefed_stages: int) -> tuple[str, ...]:
+    """The per-stage t / t_i axes of an experiment of ``reefed_stages`` reefed stages, in
+    the kernel's order (each reefed stage, then the full stage); none unreefed."""
+    if reefed_stages == 0:
+        return ()
+    labels = (*STAGE_LABELS[1:reefed_stages + 1], STAGE_LABELS[0])
+    return tuple(STAGE_NORMALIZED_AXIS.format(stage=label) for label in labels)
+
+
+def stage_of_axis(axis: str) -> str | None:
+    """The stage label of a per-stage t / t_i axis ("t_normalized_reefed_1" -> "reefed_1");
+    None for any other axis."""
+    prefix = STAGE_NORMALIZED_AXIS.format(stage="")
+    label = axis.removeprefix(prefix) if axis.startswith(prefix) else None
+    return label if label in STAGE_LABELS else None
+
+
 REEFING_INPUTS: tuple[str, ...] = tuple(REEFING_INPUT_UNITS)
 REEFING_INPUT_DEFAULTS: dict[str, float] = {
     name: (math.nan if name.startswith("reef_radius_") else math.inf) for name in REEFING_INPUTS}

@@ -23,7 +23,8 @@ Map of the module, in its order:
 - Events and peak location: terminal events, slack lines, the peak search, histories.
 - Lanes: LANES cases stepped side by side (lane_step, lane_advance) and their hand-over
   to and from the scalar side.
-- Bands: the force on the band grids from the kept steps, and the histograms.
+- Bands: the force on the band grids from the kept steps (the whole case's, and a reefed
+  case's per stage over each stage's own t / t_i: _replay_stage_bands), and the histograms.
 - Phase switches: _start_held_phase, the reefed stages (_enter_stage, _start_reefed_hold,
   _release_stage, _case_ready), _end_phase.
 - Drivers: _case_start, _step_finish, _case_end; integrate, integrate_on_grids (one
@@ -156,6 +157,9 @@ STEPS_OVERFLOW = -1.0
 # The band grids (a tuple, one values buffer each, in this order): t*; a time unit (e.g.
 # [s]) for the model's force; the same unit for the force with each case's model-form
 # factors, whose time the case's time factor stretches (empty: no factored bands); t / t_i*.
+# The t / t_i* values (and their histograms' rows) come in segments of the grid's length:
+# the whole case's over its t_i*, then, for a reefed case, each stage's own (reefed stage
+# 1, 2, ..., the full stage last: :func:`_replay_stage_bands`); one segment unreefed.
 G_T_STAR, G_TIME, G_TIME_FACTORED, G_T_NORMALIZED = range(4)
 # Per-case scales of the bands (columns of float64[n, N_CASE_SCALES]): t* per unit of the
 # time grid, for the model's force and for the factored force (over the case's time
@@ -1058,14 +1062,16 @@ LN_KC, LN_CD, LN_CR, LN_BX, LN_BR, LN_X0, LN_MU_T, LN_INV_FR2, LN_RTOL, LN_ATOL 
 # which gives the same bits). LN_FX_START, LN_FX_Q1, LN_FX_Q3: f_x at theta = 0, 1/4 and
 # 3/4 of the step, with LN_FX_MID and LN_FX_NEW the force samples of a case recording
 # bands (lane_quarter_forces). LN_HELD_MU, LN_HELD_INV_MASS: held_constants. LN_R_TARGET:
-# the phase's target radius (run record r_target).
+# the phase's target radius (run record r_target). LN_HELD_CD_R2, LN_HELD_BX_R3: C_D r^2
+# and B_x r^3 at r = r_target, the held force's (rhs_held's bits: a held r_c is r_target's),
+# once per phase rather than in every stage of every step.
 (
     LN_T, LN_T_PREV, LN_H_PREV, LN_T0, LN_F0, LN_T1, LN_F1, LN_BEST_T, LN_BEST_F,
     LN_N_STEPS, LN_N_REJECTED, LN_N_RHS, LN_LAST_FAILURE, LN_T_STOP, LN_MAX_STEPS,
     LN_R_COLLAPSE, LN_U_STALL, LN_FAST, LN_ATTENTION, LN_FX_START, LN_FX_Q1, LN_FX_Q3,
-    LN_HELD_MU, LN_HELD_INV_MASS, LN_R_TARGET,
-) = range(LN_H + 16, LN_H + 41)
-LN_Y_PREV = LN_H + 41          # the previous step's start and dense output (the peak
+    LN_HELD_MU, LN_HELD_INV_MASS, LN_R_TARGET, LN_HELD_CD_R2, LN_HELD_BX_R3,
+) = range(LN_H + 16, LN_H + 43)
+LN_Y_PREV = LN_H + 43          # the previous step's start and dense output (the peak
 LN_Q_PREV = LN_Y_PREV + N_STATE  # search brackets across two steps)
 N_LANE_ROWS = LN_Q_PREV + 4 * N_STATE
 # What a lane needs of the scalar side after lane_advance (row LN_ATTENTION): nothing
@@ -1114,8 +1120,8 @@ def _lane_model(lanes, l, uf, r, w, gam):
     """:func:`model_rhs` in lane l at (dx_f/dt*, r_c, dr_c/dt*, gamma), branch-free (both
     phases' forces, one selected): (d2x_f/dt*2, d2r_c/dt*2, dgamma/dt*, f_x, ok), with
     the bits of :func:`rhs` (opening) or :func:`rhs_held` (held: r_c is exactly the held
-    radius there, 1 or a reefed r_r, and the shared terms of the two have the same
-    bits; C_D r_c^2 and B_x r_c^3 share opening_terms' powers of r_c)."""
+    radius there, 1 or a reefed r_r, whose C_D r^2 and B_x r^3 the lane holds, and the
+    shared terms of the two have the same bits)."""
     kc = lanes[LN_KC * LANES + l]
     cd = lanes[LN_CD * LANES + l]
     bx = lanes[LN_BX * LANES + l]
@@ -1125,7 +1131,8 @@ def _lane_model(lanes, l, uf, r, w, gam):
         uf, r, w, gam, Coefficients(kc, cd, lanes[LN_CR * LANES + l], bx,
                                     lanes[LN_BR * LANES + l], lanes[LN_X0 * LANES + l], mu_t,
                                     inv_fr2))
-    held_force, _, _ = held_terms(uf, gam, cd * (r * r), bx * (r * r * r),
+    held_force, _, _ = held_terms(uf, gam, lanes[LN_HELD_CD_R2 * LANES + l],
+                                  lanes[LN_HELD_BX_R3 * LANES + l],
                                   lanes[LN_HELD_INV_MASS * LANES + l], inv_fr2)
     held = lanes[LN_HELD * LANES + l] == 1.0
     if held:
@@ -1301,8 +1308,11 @@ def load_lane(lanes, l, p, run, work, fast):
     # A canopy held at a reefed radius takes every step on the scalar side, which samples
     # the reefing line's force at each step's end (_step_finish).
     lanes[LN_FAST * LANES + l] = 1.0 if fast and run.phase != PHASE_REEFED else 0.0
+    r = run.r_target
     lanes[LN_HELD_MU * LANES + l], lanes[LN_HELD_INV_MASS * LANES + l] = held_constants(
-        p[P_K_C], p[P_B_X], run.mu_t, run.r_target)
+        p[P_K_C], p[P_B_X], run.mu_t, r)
+    lanes[LN_HELD_CD_R2 * LANES + l] = p[P_C_D] * (r * r)
+    lanes[LN_HELD_BX_R3 * LANES + l] = p[P_B_X] * (r * r * r)
     lanes[LN_ATTENTION * LANES + l] = ATTEND_NONE
 
 
@@ -1640,6 +1650,17 @@ def _keep_step(cursor, steps, step, t_end, held, forces):
     cursor[C_KEPT] = n + 1
 
 
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _step_quartic(forces):
+    """(f0, a1, a2, a3, a4) of the quartic through a kept step's force samples (QUARTIC)."""
+    f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
+    return (f0,
+            Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4,
+            Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4,
+            Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4,
+            Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4)
+
+
 @njit(**STEP_JIT_OPTIONS)
 def _replay_bands(steps, n_kept, model, t_inflation, band_grids, scales, values):
     """The band values of an ended case from its kept steps, in one walk over them, into
@@ -1661,12 +1682,7 @@ def _replay_bands(steps, n_kept, model, t_inflation, band_grids, scales, values)
         t, h, t_end = kept[STEP_TIMES, KS_T], kept[STEP_TIMES, KS_H], kept[STEP_TIMES, KS_T_END]
         forces = kept[STEP_FORCES]
         if _samples_finite(forces):
-            f0, f1, f2, f3, f4 = forces[0], forces[1], forces[2], forces[3], forces[4]
-            quartic = (f0,
-                       Q10 * f0 + Q11 * f1 + Q12 * f2 + Q13 * f3 + Q14 * f4,
-                       Q20 * f0 + Q21 * f1 + Q22 * f2 + Q23 * f3 + Q24 * f4,
-                       Q30 * f0 + Q31 * f1 + Q32 * f2 + Q33 * f3 + Q34 * f4,
-                       Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4)
+            quartic = _step_quartic(forces)
             span = (t, h, t_end)
             i_star = _interpolate_forces(grid_t_star, 1.0, i_star, span, quartic,
                                          values[G_T_STAR])
@@ -1693,6 +1709,56 @@ def _replay_bands(steps, n_kept, model, t_inflation, band_grids, scales, values)
                 and i_factored == grid_factored.shape[0]
                 and (i_norm == grid_t_normalized.shape[0] or not normalized)):
             break
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _replay_stage_bands(steps, n_kept, model, out, grid, values):
+    """The per-stage t / t_i band values of an ended reefed case (:class:`CaseIO`'s
+    ``out``) from its kept steps, as :func:`_replay_bands` does the whole case's.
+
+    ``values`` holds one segment of len(grid) per t / t_i axis (G_T_NORMALIZED): the whole
+    case's (:func:`_replay_bands`), then reefed stage 1, 2, ... and the full stage last.
+    Segment k holds the force at t* = t_start + grid[i] t_i of its stage, t_i its own
+    inflation time (reefed stage: R_T_REACHED - R_T_START; full stage: O_T_INFLATION -
+    O_FULL_T_START), up to the stage's release (R_T_DISREEF; the full stage: the case's
+    end), NaN after it. A stage with no inflation time of its own (skipped, released
+    before reached, tight, or never entered) keeps NaN throughout."""
+    n_grid = grid.shape[0]
+    n_segments = values.shape[0] // n_grid if n_grid > 0 else 0
+    for segment in range(1, n_segments):
+        if segment == n_segments - 1:
+            start, reached, end = out[O_FULL_T_START], out[O_T_INFLATION], math.inf
+        else:
+            slot = _reefed_slot(segment)
+            start, reached = out[slot + R_T_START], out[slot + R_T_REACHED]
+            end = out[slot + R_T_DISREEF]
+            if math.isnan(end):  # the case ended in the stage
+                end = math.inf
+        t_i = reached - start
+        if not t_i > 0.0:
+            continue
+        block = values[segment * n_grid:(segment + 1) * n_grid]
+        stage_end = end - start
+        i = 0
+        # Each kept step shifted to the stage's start: the grid's t* is grid[i] t_i there.
+        for s in range(n_kept):
+            kept = steps[s]
+            t = kept[STEP_TIMES, KS_T] - start
+            if t >= stage_end:
+                break
+            t_end = min(kept[STEP_TIMES, KS_T_END] - start, stage_end)
+            if t_end <= 0.0:  # before the stage; at its start, its own first step holds u = 0
+                continue
+            h = kept[STEP_TIMES, KS_H]
+            forces = kept[STEP_FORCES]
+            if _samples_finite(forces):
+                i = _interpolate_forces(grid, t_i, i, (t, h, t_end), _step_quartic(forces), block)
+            else:
+                held = kept[STEP_TIMES, KS_PHASE] == PHASE_HELD
+                i = _record_force(grid, t_i, i, Dense(t, h, kept[STEP_Y], kept[STEP_Q:STEP_Q + 4]),
+                                  t_end, model, held, block)
+            if i == n_grid:
+                break
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -2239,10 +2305,13 @@ def integrate_on_grids(p, grid, out, hist, work, bands):
         (into values[G_TIME]); the same unit at grid[i] *
         scales[CS_TIME_TO_T_STAR_FACTORED] (into values[G_TIME_FACTORED]; may be empty);
         t / t_i*, at grid[i] * t_i* (into values[G_T_NORMALIZED], only for a case that
-        inflates).
+        inflates), and, where values[G_T_NORMALIZED] is longer, per stage
+        (:func:`_replay_stage_bands`).
     scales : float64[N_CASE_SCALES], the case's scales (layout CS_*; the force ones are
         for the caller's counting).
-    values : tuple of four float64 arrays, one per band grid and as long.
+    values : tuple of four float64 arrays, one per band grid and as long; that of t / t_i*
+        as long times the segments of t / t_i* (1; or 2 + the reefed stages: the whole
+        case, each reefed stage, the full stage).
     steps : float64[k, STEP_ROWS, N_STATE], buffer of the case's steps, kept for the
         band values, which are evaluated once the case has ended (unused without band
         grids). A case of more than k steps leaves work[BAND_CURSOR, C_KEPT] =
@@ -2328,9 +2397,13 @@ def integrate_on_grids(p, grid, out, hist, work, bands):
         _step_finish(lanes, 0, case, runs[0], work, bands.steps, on)
     status = _case_end(p, runs[0], work, out)
     if on and work[BAND_CURSOR, C_KEPT] >= 0.0:
-        _replay_bands(bands.steps, int(work[BAND_CURSOR, C_KEPT]),
-                      Model(p, runs[0].mu_t, runs[0].inv_fr2), out[O_T_INFLATION], band_grids,
+        model = Model(p, runs[0].mu_t, runs[0].inv_fr2)
+        n_kept = int(work[BAND_CURSOR, C_KEPT])
+        _replay_bands(bands.steps, n_kept, model, out[O_T_INFLATION], band_grids,
                       bands.scales, bands.values)
+        if bands.values[G_T_NORMALIZED].shape[0] > band_grids[G_T_NORMALIZED].shape[0]:
+            _replay_stage_bands(bands.steps, n_kept, model, out, band_grids[G_T_NORMALIZED],
+                                bands.values[G_T_NORMALIZED])
     return status
 
 
@@ -2405,10 +2478,13 @@ def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
             return -1 - next_case
         batch.status[c] = code
         if counting.on:
-            _replay_bands(cases.steps[l], int(work[BAND_CURSOR, C_KEPT]),
-                          Model(batch.params[c], run.mu_t, run.inv_fr2),
-                          batch.out[c, O_T_INFLATION], counting.grids, counting.case_scales[c],
-                          mine)
+            model = Model(batch.params[c], run.mu_t, run.inv_fr2)
+            n_kept = int(work[BAND_CURSOR, C_KEPT])
+            _replay_bands(cases.steps[l], n_kept, model, batch.out[c, O_T_INFLATION],
+                          counting.grids, counting.case_scales[c], mine)
+            if mine[G_T_NORMALIZED].shape[0] > counting.grids[G_T_NORMALIZED].shape[0]:
+                _replay_stage_bands(cases.steps[l], n_kept, model, batch.out[c],
+                                    counting.grids[G_T_NORMALIZED], mine[G_T_NORMALIZED])
             _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
         case_of[l] = -1
     if case_of[l] >= 0:
@@ -2438,7 +2514,8 @@ def integrate_cases(batch, lo, hi, counting, steps_capacity):
     values = (np.empty((LANES, band_grids[G_T_STAR].shape[0])),
               np.empty((LANES, band_grids[G_TIME].shape[0])),
               np.empty((LANES, band_grids[G_TIME_FACTORED].shape[0])),
-              np.empty((LANES, band_grids[G_T_NORMALIZED].shape[0])))
+              # as many values as the histograms' rows: a segment per t / t_i axis
+              np.empty((LANES, counting.counts[B_T_NORMALIZED_FX].shape[0])))
     steps = np.empty((LANES, max(steps_capacity, 1) if counting.on else 1, STEP_ROWS, N_STATE))
     cases = LaneCases(np.full(LANES, -1, dtype=np.int64), np.zeros((LANES, N_WORK, N_ROW)),
                       np.zeros(LANES, dtype=RUN_DTYPE), steps, values)
@@ -2492,7 +2569,9 @@ def integrate_batch_bands(params, band_grids, case_scales, edges, out, status, c
     CS_*), the bin edges (a tuple in the order E_*: f_x, the force, ln of the factored
     force, the last with fewer than two edges for no factored bands), and the
     histograms (a tuple in the order B_*, int64[n_blocks, n_grid, n_edges + 2] each, a
-    factored one with no grid points where there are none), to which block b adds its
+    factored one with no grid points where there are none; those of t / t_i* with a
+    segment of n_grid rows per t / t_i* axis, :func:`_replay_stage_bands`, their count
+    set by their rows), to which block b adds its
     cases' counts in counts[B_*][b] (added to, not reset). The block count is theirs.
     Integer counts add exactly, so their sum over blocks is the same for any block or
     thread count. ``steps_capacity``: the opening's steps that a lane's buffer holds at

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline import io
-from pipeline.montecarlo.bands import BAND_PAIRS, FACTORED_QUANTITY, BandGrids, merged_bands
+from pipeline.montecarlo.bands import FACTORED_QUANTITY, BandGrids, merged_bands
 from pipeline.outputs.folder import BAND_AXIS_UNITS, BAND_PERCENTILES, BAND_QUANTITY_UNITS
 from pipeline.stats import QuantileBands
 from pipeline.stats.keys import percentile_key
@@ -26,8 +26,8 @@ def bands_frame(grids: BandGrids, accumulators: Mapping[str, QuantileBands]) -> 
     grids : BandGrids
         The run's grids.
     accumulators : mapping of str to QuantileBands
-        ``"<axis>/<quantity>"`` -> the accumulator of that pair of ``BAND_PAIRS`` (a
-        factored band's in ln [N]).
+        ``"<axis>/<quantity>"`` -> the accumulator of that pair of ``grids.stored_pairs``
+        (a factored band's in ln [N]).
 
     Returns
     -------
@@ -35,7 +35,7 @@ def bands_frame(grids: BandGrids, accumulators: Mapping[str, QuantileBands]) -> 
         ``axis``, ``quantity``, ``x``, ``count``, one column per ``BAND_PERCENTILES``
         (``p1`` ... ``p99_865``), ``bin_width``, ``relative_accuracy``, ``underflow``,
         ``overflow``, and the row's units: ``x_unit`` (of ``x``: "1" for t_star and
-        t_normalized, "s" for time_s) and ``value_unit`` (of the bands and
+        the t / t_i axes, "s" for time_s) and ``value_unit`` (of the bands and
         ``bin_width``: "1" for f_x, "N" for force_N and force_factored_N).
 
     Notes
@@ -50,7 +50,7 @@ def bands_frame(grids: BandGrids, accumulators: Mapping[str, QuantileBands]) -> 
     sample percentile (NaN on the model's bands, whose bound is ``bin_width``).
     """
     rows = []
-    for axis, quantity in BAND_PAIRS:
+    for axis, quantity in grids.stored_pairs:
         key = f"{axis}/{quantity}"
         if key not in accumulators:
             continue

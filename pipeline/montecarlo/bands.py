@@ -2,6 +2,14 @@
 grids (:class:`pipeline.stats.QuantileBands`), chunk by chunk, counted in the kernel's
 single integration of each case (:func:`pipeline.model.api.inflate_batch_bands`).
 
+A reefed experiment's bands run over the whole sequence on t* and on time; on t / t_i
+they run both over the whole case (t_i its time to full inflation from line stretch) and
+per stage (axes ``t_normalized_reefed_1``, ..., ``t_normalized_full``): stage k's force
+at (t - its start) / its own inflation time, from its start to its release (the full
+stage's to the case's end), so that each stage's opening, whatever its start, lies on
+[0, 1] of its own axis. A stage with no inflation time of its own (skipped, tight,
+released before reached) counts as NaN there ("the case had ended").
+
 In the continued mode each history runs through full inflation and the held phase after
 it, to t* = (1 + post_inflation) t_i*: the time axes reach (1 + post_inflation) times the
 longest pilot inflation, and the t / t_i axis runs to 1 + post_inflation, so that every
@@ -56,7 +64,13 @@ import numpy as np
 from pipeline import io
 from pipeline.errors import InputError
 from pipeline.model import api as model_api
-from pipeline.model.inputs import DEFAULT_MODE, DEFAULT_POST_INFLATION
+from pipeline.model.inputs import (
+    DEFAULT_MODE,
+    DEFAULT_POST_INFLATION,
+    NORMALIZED_AXIS,
+    REEFED_STAGES_MAX,
+    stage_normalized_axes,
+)
 from pipeline.montecarlo.evaluate import (
     Columns,
     LabelledColumns,
@@ -87,6 +101,15 @@ FACTORED_LOW_FRACTION = 1e-3
 #: The fields of each band in a bands part (:func:`band_part`); the simulation's plan
 #: names them, so that parts stored otherwise are computed again, not merged.
 BAND_PART_FIELDS = ("edges", "slots", "n_cases")
+def reefed_stage_count(cases: Columns) -> int:
+    """The reefed stages of a table of cases: the last stage i whose reefed radius
+    ``reef_radius_i`` is given (not NaN) for some case (0 unreefed)."""
+    count = 0
+    for i in range(1, REEFED_STAGES_MAX + 1):
+        name = f"reef_radius_{i}"
+        if name in cases and bool(np.any(~np.isnan(np.asarray(cases[name], dtype=float)))):
+            count = i
+    return count
 
 
 @dataclass(frozen=True)
@@ -97,6 +120,8 @@ class BandGrids:
     ``factored``: whether the bands of the force with the model form are counted (some
     case has a factor other than 1); their bins are ``factored_bins`` uniform ones in
     ln(force [N]) from ``log_force_factored_min`` to ``log_force_factored_max``.
+    ``reefed_stages``: the cases' reefed stages, each of which, and the full stage,
+    gets t / t_i axes of its own (:func:`stage_normalized_axes`).
     """
 
     t_star_max: float
@@ -112,6 +137,26 @@ class BandGrids:
     log_force_factored_min: float = 0.0
     log_force_factored_max: float = 1.0
     factored_bins: int = 1
+    reefed_stages: int = 0
+
+    @property
+    def normalized_axes(self) -> tuple[str, ...]:
+        """The t / t_i axes, in the order of the kernel's segments: the whole case's, then
+        each stage's (reefed experiments)."""
+        return (NORMALIZED_AXIS, *stage_normalized_axes(self.reefed_stages))
+
+    @property
+    def stage_axes(self) -> int:
+        """The per-stage t / t_i axes the kernel counts after the whole case's
+        (:func:`pipeline.model.band_pass.run_kernel_bands`)."""
+        return len(self.normalized_axes) - 1
+
+    @property
+    def stored_pairs(self) -> list[tuple[str, str]]:
+        """The bands as stored and reported: :attr:`pairs` with each t / t_i band once per
+        t / t_i axis (:attr:`normalized_axes`)."""
+        return [(a, qty) for axis, qty in self.pairs
+                for a in (self.normalized_axes if axis == NORMALIZED_AXIS else (axis,))]
 
     @property
     def t_normalized_max(self) -> float:
@@ -131,11 +176,14 @@ class BandGrids:
                           / self.factored_bins)
 
     def axis(self, name: str) -> np.ndarray:
-        """Grid of an axis: t* [-], time [s] or t / t_i [-]."""
+        """Grid of an axis: t* [-], time [s] or a t / t_i axis [-] (the whole case's or a
+        stage's: the same grid)."""
         if name == "t_star":
             return np.linspace(0.0, self.t_star_max, self.band_points)
         if name == "time_s":
             return np.linspace(0.0, self.time_s_max, self.band_points)
+        if name not in self.normalized_axes:
+            raise ValueError(f"axis: expected t_star, time_s or one of {', '.join(self.normalized_axes)}, got {name!r}")
         return np.linspace(0.0, self.t_normalized_max, self.band_points_normalized)
 
     def edges(self, quantity: str) -> np.ndarray:
@@ -190,14 +238,16 @@ def band_grids_from_pilot(cases_path: str | os.PathLike, band_points: int,
     the file has a model-form factor other than 1 (:func:`model_form_applies`).
     """
     n = min(case_count(cases_path), PILOT_CASES)
-    pilot = simulate_case_columns(read_case_columns(cases_path, np.arange(n)), mode, post_inflation)
+    pilot_cases = read_case_columns(cases_path, np.arange(n))
+    reefed_stages = reefed_stage_count(pilot_cases)
+    pilot = simulate_case_columns(pilot_cases, mode, post_inflation)
     ok = pilot["status"] == "inflated"
     factored = model_form_applies(cases_path)
     log_lo, log_hi, bins = factored_log_range(
         np.asarray(pilot["peak_force_N"], dtype=float)[ok], relative_accuracy)
     if not ok.any():
         return BandGrids(1.0, 1.0, 1.0, 1.0, band_points, band_points_normalized, band_bins,
-                         mode, post_inflation, factored, log_lo, log_hi, bins)
+                         mode, post_inflation, factored, log_lo, log_hi, bins, reefed_stages)
 
     def top(name):
         values = pilot[name][ok].astype(float)
@@ -211,6 +261,7 @@ def band_grids_from_pilot(cases_path: str | os.PathLike, band_points: int,
         band_points=band_points, band_points_normalized=band_points_normalized,
         band_bins=band_bins, mode=mode, post_inflation=post_inflation, factored=factored,
         log_force_factored_min=log_lo, log_force_factored_max=log_hi, factored_bins=bins,
+        reefed_stages=reefed_stages,
     )
 
 
@@ -222,8 +273,29 @@ def time_to_t_star(cases: Columns) -> np.ndarray:
 def new_chunk_counts(grids: BandGrids) -> list[np.ndarray]:
     """Zero per-block histograms of the bands of ``grids.pairs``, in that order
     (:func:`pipeline.model.band_pass.new_band_counts`)."""
-    return [model_api.new_band_counts(len(grids.axis(axis)), len(grids.edges(qty)))
+    return [model_api.new_band_counts(_kernel_rows(grids, axis), len(grids.edges(qty)))
             for axis, qty in grids.pairs]
+
+
+def _kernel_rows(grids: BandGrids, axis: str) -> int:
+    """The rows of a band's histograms in the kernel: its grid's points, times the t / t_i
+    axes for a t / t_i band (one segment each)."""
+    rows = len(grids.axis(axis))
+    return rows * len(grids.normalized_axes) if axis == NORMALIZED_AXIS else rows
+
+
+def stored_counts(grids: BandGrids, counts: list[np.ndarray]) -> list[np.ndarray]:
+    """The kernel's histograms (:func:`new_chunk_counts`, of ``grids.pairs``) as those of
+    ``grids.stored_pairs``: a t / t_i band's rows cut into one band per t / t_i axis
+    (views, no copy)."""
+    stored = []
+    for (axis, _), blocks in zip(grids.pairs, counts, strict=True):
+        if axis != NORMALIZED_AXIS:
+            stored.append(blocks)
+            continue
+        n = len(grids.axis(axis))
+        stored.extend(blocks[:, k * n:(k + 1) * n] for k in range(len(grids.normalized_axes)))
+    return stored
 
 
 def simulate_with_bands(cases: pd.DataFrame, grids: BandGrids,
@@ -272,7 +344,8 @@ class BandPass:
             factored = model_api.FactoredBands(force, time, self.grids.edges(FACTORED_QUANTITY))
         model_api.run_kernel_bands(self.params[lo:hi], t_star, time_s, self.to_t_star[lo:hi],
                                    t_normalized, self.scale[lo:hi], *self.edges, counts,
-                                   self.out[lo:hi], self.status[lo:hi], factored=factored)
+                                   self.out[lo:hi], self.status[lo:hi], factored=factored,
+                                   stage_axes=self.grids.stage_axes)
 
     def results(self) -> LabelledColumns:
         """The results of every case, once every block has run
@@ -282,23 +355,24 @@ class BandPass:
 
 def bands_from_counts(grids: BandGrids, counts: list[np.ndarray],
                       n_cases: int) -> dict[str, QuantileBands]:
-    """The accumulators of ``grids.pairs`` from per-block histograms of ``n_cases``
-    cases (blocks added in order; integer sums are exact). A factored band's edges are
-    in ln [N]."""
+    """The accumulators of ``grids.stored_pairs`` from the kernel's per-block histograms
+    (:func:`new_chunk_counts`) of ``n_cases`` cases (blocks added in order; integer sums
+    are exact). A factored band's edges are in ln [N]."""
     return {f"{axis}/{qty}": QuantileBands.from_counts(grids.edges(qty), blocks.sum(axis=0),
                                                        n_cases)
-            for (axis, qty), blocks in zip(grids.pairs, counts, strict=True)}
+            for (axis, qty), blocks in zip(grids.stored_pairs, stored_counts(grids, counts),
+                                           strict=True)}
 
 
 def band_part(grids: BandGrids, counts: list[np.ndarray], n_cases: int) -> dict[str, np.ndarray]:
     """A chunk's bands as a bands part stores them: per band "<axis>/<quantity>" of
-    ``grids.pairs``, its bin ``edges`` (in ln [N] for a factored band), its histograms summed over the blocks
+    ``grids.stored_pairs``, its bin ``edges`` (in ln [N] for a factored band), its histograms summed over the blocks
     (``slots``, per grid point [underflow, bins, overflow, NaN], the layout of
     :meth:`pipeline.stats.QuantileBands.from_counts`) and ``n_cases``. The slots take the
     smallest unsigned type that holds them (uint16 for a chunk of under 65,536 cases, a
     quarter of int64's bytes to write and to read back)."""
     part = {}
-    for (axis, qty), blocks in zip(grids.pairs, counts, strict=True):
+    for (axis, qty), blocks in zip(grids.stored_pairs, stored_counts(grids, counts), strict=True):
         slots = blocks[0] if len(blocks) == 1 else blocks.sum(axis=0)  # one block: no copy
         part[f"{axis}/{qty}/edges"] = grids.edges(qty)
         part[f"{axis}/{qty}/slots"] = slots.astype(np.min_scalar_type(int(slots.max(initial=0))))

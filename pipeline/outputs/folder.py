@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from pipeline import io
@@ -22,6 +23,13 @@ from pipeline.io import read_json_object
 from pipeline.contracts.experiment import EXPERIMENT_FILE, read_experiment_record
 from pipeline.contracts.plan import check_results_match_cases
 from pipeline.errors import InputError
+from pipeline.model.inputs import (
+    NORMALIZED_AXIS,
+    REEFED_STAGES_MAX,
+    STAGE_NORMALIZED_AXIS,
+    stage_normalized_axes,
+    stage_of_axis,
+)
 from pipeline.physics.model_form import FACTORED_QUANTITY
 from pipeline.stats.keys import percentile_key
 
@@ -34,8 +42,13 @@ __all__ = [
     "BAND_UNITS",
     "BAND_PERCENTILES",
     "HISTORY_COLUMNS",
+    "NORMALIZED_AXIS",
     "REQUIRED_FILES",
     "RESULT_COLUMNS",
+    "STAGE_NORMALIZED_AXIS",
+    "stage_normalized_axes",
+    "stage_axes_of",
+    "stage_of_axis",
     "OutputFolder",
     "band_unit_columns",
     "has_factored_bands",
@@ -47,8 +60,20 @@ __all__ = [
 BAND_PERCENTILES: tuple[float, ...] = (1.0, 5.0, 25.0, 50.0, 75.0, 95.0, 99.0, 99.865)
 #: The band columns of envelope.parquet (``p1`` ... ``p99_865``).
 BAND_COLUMNS: tuple[str, ...] = tuple(percentile_key(q) for q in BAND_PERCENTILES)
+def stage_axes_of(bands: pd.DataFrame | None) -> list[str]:
+    """The per-stage t / t_i axes of envelope.parquet with a drawn force band, in stage
+    order (reefed stage 1, 2, ..., the full stage)."""
+    if bands is None or bands.empty:
+        return []
+    median = percentile_key(50.0)
+    drawn = bands[(bands["quantity"] == "force_N") & np.isfinite(bands[median].to_numpy(dtype=float))]
+    axes = [a for a in dict.fromkeys(drawn["axis"]) if stage_of_axis(a) is not None]
+    return sorted(axes, key=lambda a: (stage_of_axis(a) == "full", a))
+
+
 #: Unit of each axis of envelope.parquet (its ``x`` on that axis's rows; column ``x_unit``).
-BAND_AXIS_UNITS: dict[str, str] = {"t_star": "1", "time_s": "s", "t_normalized": "1"}
+BAND_AXIS_UNITS: dict[str, str] = {"t_star": "1", "time_s": "s", NORMALIZED_AXIS: "1",
+                                   **{a: "1" for a in stage_normalized_axes(REEFED_STAGES_MAX)}}
 #: Unit of each quantity of envelope.parquet (its bands and ``bin_width``; column ``value_unit``).
 BAND_QUANTITY_UNITS: dict[str, str] = {"f_x": "1", "force_N": "N", FACTORED_QUANTITY: "N"}
 #: What each quantity of envelope.parquet is, as the figure, the recording and the report

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from pipeline.model.inputs import PAPER_X0
-from pipeline.outputs.folder import BAND_PERCENTILES, BAND_QUANTITY_LABELS
+from pipeline.model.inputs import PAPER_X0, REEFED_STAGES_MAX
+from pipeline.outputs.folder import BAND_PERCENTILES, BAND_QUANTITY_LABELS, stage_normalized_axes, stage_of_axis
 from pipeline.stats.keys import format_level, percentile_key
 
 __all__ = [
@@ -17,6 +17,7 @@ __all__ = [
     "BAND_STYLE",
     "FOREBODY_LABEL_ROOM",
     "LEGEND_HEADROOM",
+    "STAGE_AXES",
     "TIMELINE",
     "Y_AXIS",
     "view_title",
@@ -54,6 +55,11 @@ AXES: tuple[Axis, ...] = (
     Axis("time_s", "time_s", 1e6, "time [µs]", "time"),
     Axis("t_normalized", "t_normalized", 1e3, "1000 t / t_i", "t / t_i"),
 )
+#: The per-stage t / t_i axes of a reefed experiment's bands (envelope.parquet's
+#: ``t_normalized_<stage>``), on the t / t_i scale; no history runs on them.
+STAGE_AXES: tuple[Axis, ...] = tuple(
+    Axis(name, "", 1e3, "1000 (t - stage start) / stage t_i", f"the stage's own t / t_i ({stage_of_axis(name)})")
+    for name in stage_normalized_axes(REEFED_STAGES_MAX))
 #: Band percentile [%] -> (RGBA, width [UI points]) on the viewer's dark background: dim outer
 #: bands, brighter inwards, the median white, P99.865 red.
 _BAND_LOOK: dict[float, tuple[tuple[int, int, int, int], float]] = {
@@ -137,7 +143,7 @@ def _plot(origin: str, name: str, extent: tuple[int, int] | None, legend: str | 
 def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
               extents: Mapping[str, tuple[int, int]] | None = None,
               band_ranges: Mapping[str, tuple[float, float]] | None = None, active_tab: int = 0,
-              factored: str | None = None, reefed: bool = False):
+              factored: str | None = None, reefed: bool = False, stage_axes: tuple[str, ...] = ()):
     """The default layout: a tab per axis (bands, histories, r_c, canopy) beside the summary.
 
     Parameters
@@ -163,6 +169,9 @@ def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
     reefed : bool
         A reefed opening: the canopy view also shows the reefed radii
         (``canopy/reefed/**``, :func:`pipeline.recording.write.write_recording`).
+    stage_axes : tuple of str
+        The per-stage t / t_i axes with bands (:data:`STAGE_AXES`' names, in stage order):
+        a last tab of the model's force bands of each stage over its own t / t_i.
 
     Returns
     -------
@@ -214,6 +223,14 @@ def blueprint(x0: float = PAPER_X0, scale: float = 1.0, metres: bool = True,
                      *factored_view(t_norm, "LeftTop"),
                      ("envelope/t_normalized/f_x", "f_x", model, "LeftTop")]),
     ]
+    if stage_axes:
+        by_name = {a.name: a for a in STAGE_AXES}
+        tabs.append(rrb.Horizontal(
+            *(_plot(f"envelope/{name}/force_N",
+                    view_title("force_N", f"{stage_of_axis(name)}: {model}", by_name[name]),
+                    extents.get(name), "LeftTop" if i == 0 else None, y_range(f"envelope/{name}/force_N"))
+              for i, name in enumerate(stage_axes)),
+            name="per stage over its own t / t_i (x = 1000 (t - stage start) / stage t_i)"))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Tabs(*tabs, active_tab=active_tab),
@@ -244,7 +261,7 @@ def axis_extents(bands: pd.DataFrame, histories: pd.DataFrame) -> dict[str, tupl
     columns = [c for c in BAND_STYLE if c in bands]
     drawn = bands[np.isfinite(bands[columns].to_numpy(dtype=float)).any(axis=1)] if columns else bands.iloc[:0]
     out = {}
-    for axis in AXES:
+    for axis in (*AXES, *STAGE_AXES):
         values = [drawn.loc[drawn["axis"] == axis.name, "x"].to_numpy(dtype=float)]
         if axis.column in histories:
             values.append(histories[axis.column].to_numpy(dtype=float))

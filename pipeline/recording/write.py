@@ -25,11 +25,13 @@ from pipeline.outputs.folder import (
     FACTORED_BANDS_ABSENT,
     has_factored_bands,
     load_output_folder,
+    stage_axes_of,
 )
 from pipeline.outputs.summary import summary_markdown
 from pipeline.recording.layout import (
     AXES,
     BAND_STYLE,
+    STAGE_AXES,
     TIMELINE,
     axis_extents,
     band_ranges,
@@ -153,7 +155,7 @@ def with_log10_factored(bands: pd.DataFrame) -> pd.DataFrame:
 def _log_bands(rec, bands: pd.DataFrame, design_load_N: float) -> list[str]:
     import rerun as rr
 
-    axes = {a.name: a for a in AXES}
+    axes = {a.name: a for a in (*AXES, *STAGE_AXES)}
     paths = []
     # The design load is held against the force with the model form; where there is none
     # (every factor 1), against the model's, which is then the same.
@@ -463,7 +465,7 @@ def write_recording(out_dir: str | os.PathLike, name: str | None = None, active_
     layout = blueprint(x0, scale, metres, extents=axis_extents(folder.bands, histories),
                        band_ranges=ranges, active_tab=active_tab,
                        factored=LOG10_FACTORED_QUANTITY if log10 else FACTORED_QUANTITY if factored else None,
-                       reefed=is_reefed_history(top))
+                       reefed=is_reefed_history(top), stage_axes=tuple(stage_axes_of(folder.bands)))
     with io.atomic_path(target) as staged:
         rec = rr.RecordingStream(APP_ID, recording_id=recording_id(folder.experiment))
         rec.save(staged, default_blueprint=layout)

@@ -11,7 +11,14 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from pipeline.outputs.folder import BAND_COLUMNS, BAND_QUANTITY_LABELS, FACTORED_BANDS_ABSENT, OutputFolder
+from pipeline.outputs.folder import (
+    BAND_COLUMNS,
+    BAND_QUANTITY_LABELS,
+    FACTORED_BANDS_ABSENT,
+    OutputFolder,
+    stage_axes_of,
+    stage_of_axis,
+)
 from pipeline.outputs.summary import as_float, design_load_of, format_sig
 from pipeline.stats.keys import percentile_key, tolerance_key
 
@@ -271,6 +278,16 @@ def _above_range_note(frame: pd.DataFrame) -> str:
     return f"gaps: percentile {' or '.join(notes)} the binned range" if notes else ""
 
 
+def _band_panel_notes(ax, frame: pd.DataFrame):
+    """A band panel's gaps note and its count of cases contributing (dotted, on a twin
+    axis, returned; None without counts)."""
+    note = _above_range_note(frame)
+    if note:
+        ax.text(0.99, 0.02, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                color="tab:red")
+    return _count_axis(ax, frame) if _valid_count(frame) else None
+
+
 def _figure_bands(plt, folder: OutputFolder, path: Path) -> bool:
     b = folder.bands
     if b is None or b.empty:
@@ -311,14 +328,9 @@ def _figure_bands(plt, folder: OutputFolder, path: Path) -> bool:
                             ha="left", va="top", fontsize=7)
             ax.set_xlabel(xlabel, fontsize=8 if factored else None)
             ax.set_title(f"{title}\n({BAND_QUANTITY_LABELS[qty]})", fontsize=9)
-            note = _above_range_note(frame)
-            if note:
-                ax.text(0.99, 0.02, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
-                        color="tab:red")
-            if _valid_count(frame):
-                twin = _count_axis(ax, frame)
-                if ax is axes[0][0]:
-                    legend_on = twin  # drawn above the count line
+            twin = _band_panel_notes(ax, frame)
+            if twin is not None and ax is axes[0][0]:
+                legend_on = twin  # drawn above the count line
     handles, labels = axes[0][0].get_legend_handles_labels()
     legend_on.legend(handles, labels, fontsize=7, loc="upper left", framealpha=0.9)
     if len(rows) == 1:
@@ -368,6 +380,36 @@ def _paired_bar_figure(plt, path: Path, names: Sequence[str], panels: Sequence[t
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _stage_title(label: str) -> str:
+    return "Full stage" if label == "full" else f"Reefed stage {label.rsplit('_', 1)[1]}"
+
+
+def _figure_stage_bands(plt, folder: OutputFolder, path: Path) -> bool:
+    """A reefed experiment's force bands per stage, each over the stage's own t / t_i."""
+    axes_names = stage_axes_of(folder.bands)
+    if not axes_names:
+        return False
+    b = folder.bands
+    fig, axes = plt.subplots(1, len(axes_names), figsize=(4.3 * len(axes_names), 3.9), squeeze=False)
+    for ax, name in zip(axes[0], axes_names):
+        frame = b[(b["axis"] == name) & (b["quantity"] == "force_N")].sort_values("x")
+        _plot_bands(ax, frame, 1e-3, "force [kN]")
+        ax.axvline(1.0, color="0.3", linewidth=0.8, linestyle="-.")
+        ax.set_xlabel("(t - stage start) / stage inflation time [-]", fontsize=8)
+        label = stage_of_axis(name)
+        reached = "r_c = 1 at 1, to the case's end" if label == "full" else "r_c = r_r at 1, to the disreef"
+        ax.set_title(f"{_stage_title(label)}: force over its own t / t_i\n"
+                     f"({BAND_QUANTITY_LABELS['force_N']}; {reached})", fontsize=9)
+        twin = _band_panel_notes(ax, frame)
+        if twin is not None and ax is axes[0][0]:
+            handles, labels = ax.get_legend_handles_labels()
+            twin.legend(handles, labels, fontsize=7, loc="upper right", framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
 
 
 def _figure_tornado(plt, folder: OutputFolder, path: Path) -> bool:
@@ -479,6 +521,7 @@ def make_figures(folder: OutputFolder, fig_dir: Path, sobol: Mapping | None = No
     drawers: tuple[tuple[str, str, Callable[[Path], bool]], ...] = (
         ("distribution", "peak_force_distribution.png", lambda p: _figure_distribution(plt, folder, p)),
         ("bands", "force_envelope.png", lambda p: _figure_bands(plt, folder, p)),
+        ("stage_bands", "stage_force_envelope.png", lambda p: _figure_stage_bands(plt, folder, p)),
         ("tornado", "sensitivity.png", lambda p: _figure_tornado(plt, folder, p)),
         ("sobol", "sobol.png", lambda p: sobol is not None and _figure_sobol(plt, sobol, p)),
         ("convergence", "convergence.png", lambda p: _figure_convergence(plt, folder, p)),

@@ -116,6 +116,18 @@ def _figure_sections(folder: OutputFolder, figs: Mapping[str, str]) -> list[str]
                 f"drawn only where at least {MIN_COUNT_P99_865} cases contribute (with fewer it is no more "
                 "than the largest value). " + bands_kind_note(folder.bands) + bin_note(folder.bands), "",
                 f"![Force-history envelope](figures/{figs['bands']})", ""]
+    if "stage_bands" in figs:
+        out += ["## Force-history envelope per stage", "",
+                "The reefed opening's force bands stage by stage, each over the stage's own t / t_i: "
+                "(t - the stage's start) / its inflation time (from its start to r_c = r_r, or to "
+                "r_c = 1 for the full stage), from its start to its disreef (the full stage's to the "
+                "case's end), so that every case's opening of the stage lies on [0, 1] whatever its "
+                "start. The whole sequence is in the envelope above (over time, and over t / t_i of "
+                "the time to full inflation from line stretch). A case counts in a stage's bands only "
+                "if it inflated to the stage's radius from its start: the skipped, tight and "
+                "released-before-reached stages count as ended there (dotted: the cases "
+                "contributing).", "",
+                f"![Force-history envelope per stage](figures/{figs['stage_bands']})", ""]
     return out
 
 

@@ -29,7 +29,7 @@ DIR/cases.parquet and DIR/experiment.json, and writes:
                         the inflation time, the design load's C_x and g (the selection of
                         envelope.json that runs are compared by: pipeline/outputs/metrics.py)
   DIR/envelope.parquet  force-history percentile bands: axis (t_star, time_s,
-                        t_normalized), quantity (f_x, force_N), x, count, p1..p99_865,
+                        t_normalized; reefed: also t_normalized_<stage>), quantity (f_x, force_N), x, count, p1..p99_865,
                         bin_width, overflow, and each row's units: x_unit (of x),
                         value_unit (of p1..p99_865 and bin_width)
   DIR/convergence.csv   P99.865 of each quantity against the number of cases, with CI

@@ -57,6 +57,28 @@ def test_the_reefed_radii_are_drawn_at_r_r(recorded):
         assert widest == pytest.approx(r_r * rp, rel=1e-6)  # float32 strips; the canopy's largest radius R_c = r_r R_p
 
 
+def test_each_stages_bands_are_recorded_on_its_own_axis(recorded):
+    # the bands of envelope.parquet's t_normalized_<stage> rows, at x = 1000 u, and a tab
+    # of their views in the blueprint
+    from pipeline.outputs.folder import stage_axes_of
+    from pipeline.recording.layout import STAGE_AXES, blueprint
+
+    fx, _, entities = recorded
+    bands = fx["bands"]
+    names = stage_axes_of(bands)
+    assert names == ["t_normalized_reefed_1", "t_normalized_reefed_2", "t_normalized_full"]
+    scale = {a.name: a.scale for a in STAGE_AXES}
+    for name in names:
+        rows = bands[(bands["axis"] == name) & (bands["quantity"] == "force_N")].sort_values("x")
+        rows = rows[np.isfinite(rows["p50"])]
+        rec = entities[f"/envelope/{name}/force_N/p50"]["rows"].to_pandas().dropna(subset=["x"]).sort_values("x")
+        np.testing.assert_allclose(rec["x"].to_numpy() / scale[name], rows["x"], atol=0.5 / scale[name] * (1 + 1e-9))
+        np.testing.assert_allclose([v[0] for v in rec["Scalars:scalars"]], rows["p50"], rtol=1e-12)
+    tabs = blueprint(stage_axes=tuple(names)).root_container.contents[0].contents
+    assert len(tabs) == len(AXES) + 1 and "per stage" in str(tabs[-1].name)
+    assert len(blueprint().root_container.contents[0].contents) == len(AXES)
+
+
 def test_the_summary_gives_the_loads_per_stage(recorded):
     fx, _, entities = recorded
     (text,) = entities["/summary"]["static"]["TextDocument:text"]

@@ -433,3 +433,55 @@ def test_one_pass_gives_the_bands_of_reefed_histories():
     reference = _reference_counts(cases, time_to_t_star, force_scale, axes, edges, "continued")
     for got, want in zip(_as_bands(counts, edges, len(cases)), reference, strict=True):
         _same(got, want)
+
+
+# -- a reefed experiment's t / t_i bands per stage ---------------------------------------
+
+
+def test_a_reefed_batch_has_a_band_per_stage_counting_the_cases_that_inflated_in_it():
+    # the kernel's t / t_i histograms, one segment per axis, cut into the stored bands in
+    # stage order: at u = 1/2 of a stage's own t / t_i a case counts if it inflated from
+    # the stage's start to its radius (reached, or held when the case ended), as its
+    # results say; skipped stages (a third of stage 1's) count as ended there
+    from pipeline.montecarlo.band_table import bands_frame
+    from pipeline.montecarlo.bands import BandGrids, bands_from_counts, new_chunk_counts, simulate_with_bands
+
+    n = 240
+    rng = np.random.default_rng(8)
+    cases = _dimensional_cases(n, 1.0, 1.0).assign(
+        reef_radius_1=0.36, disreef_t_star_1=np.where(rng.random(n) < 1 / 3, 0.0, 15.0),
+        reef_radius_2=0.6, disreef_t_star_2=40.0)
+    grids = BandGrids(t_star_max=120.0, time_s_max=1.0, fx_max=4.0, force_N_max=6e4, band_points=31,
+                      band_points_normalized=21, band_bins=100, reefed_stages=2)
+    assert grids.normalized_axes == ("t_normalized", "t_normalized_reefed_1", "t_normalized_reefed_2",
+                                     "t_normalized_full")
+    counts = new_chunk_counts(grids)
+    results = simulate_with_bands(cases, grids, counts)
+    frame = bands_frame(grids, bands_from_counts(grids, counts, n))
+    assert set(frame["axis"]) == {"t_star", "time_s", *grids.normalized_axes}
+    u = grids.axis("t_normalized")
+    half = int(np.flatnonzero(u == 0.5)[0])
+    starts = {"reefed_1": "reefed_1_t_start", "reefed_2": "reefed_2_t_start", "full": "full_t_start"}
+    reached = {"reefed_1": "reefed_1_t_reached", "reefed_2": "reefed_2_t_reached", "full": "t_inflation"}
+    ends = {"reefed_1": "reefed_1_t_disreef", "reefed_2": "reefed_2_t_disreef", "full": "t_end"}
+    seen = []
+    for stage in ("reefed_1", "reefed_2", "full"):
+        t0, t1 = results[starts[stage]].to_numpy(), results[reached[stage]].to_numpy()
+        end = results[ends[stage]].fillna(results["t_end"]).to_numpy()
+        inflated = (t1 - t0 > 0) & (t0 + 0.5 * (t1 - t0) <= end)
+        for quantity in ("f_x", "force_N"):
+            rows = frame[(frame["axis"] == f"t_normalized_{stage}") & (frame["quantity"] == quantity)]
+            assert len(rows) == u.size
+            assert rows["count"].iloc[half] == inflated.sum(), (stage, quantity)
+        seen.append(int(inflated.sum()))
+    skipped = (results["reefed_1_status"] == "skipped").sum()
+    assert 0 < skipped < n and seen[0] <= n - skipped and seen[1] > seen[0]
+    # the whole case's t / t_i band is the one an unreefed pass of the same cases counts
+    plain = BandGrids(**{**grids.__dict__, "reefed_stages": 0})
+    plain_counts = new_chunk_counts(plain)
+    simulate_with_bands(cases, plain, plain_counts)
+    whole = bands_frame(plain, bands_from_counts(plain, plain_counts, n))
+    for quantity in ("f_x", "force_N"):
+        a = frame[(frame["axis"] == "t_normalized") & (frame["quantity"] == quantity)].reset_index(drop=True)
+        b = whole[(whole["axis"] == "t_normalized") & (whole["quantity"] == quantity)].reset_index(drop=True)
+        pd.testing.assert_frame_equal(a, b)

@@ -107,6 +107,9 @@ def _random_lanes(rng: np.random.Generator, held: bool) -> np.ndarray:
         mu, inv_mass = k.held_constants(at(k.LN_KC), at(k.LN_BX), at(k.LN_MU_T), 1.0)
         lanes[k.LN_HELD_MU * k.LANES + lane] = mu
         lanes[k.LN_HELD_INV_MASS * k.LANES + lane] = inv_mass
+        # C_D r^2 and B_x r^3 of the held radius, as load_lane keeps them (r = 1 here)
+        lanes[k.LN_HELD_CD_R2 * k.LANES + lane] = at(k.LN_CD)
+        lanes[k.LN_HELD_BX_R3 * k.LANES + lane] = at(k.LN_BX)
     row(k.LN_RTOL, 1e-8)
     row(k.LN_ATOL, 1e-10)
     return lanes

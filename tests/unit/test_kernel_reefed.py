@@ -21,7 +21,7 @@ from pipeline.model.inputs import (
     STAGE_LABELS,
 )
 from pipeline.physics.reefing import line_radial_force, reefed_radius
-from tests.reference_reefed import hold_accelerations, solve_staged_reference
+from tests.reference_reefed import at, hold_accelerations, solve_staged_reference
 
 COLUMN = {name: j for j, name in enumerate(HISTORY_COLUMNS)}
 X0 = 1.5 / 0.35
@@ -409,3 +409,69 @@ def test_the_paper_mode_stops_at_full_inflation_after_the_same_stages():
     assert paper.fx_peak == paper.fx_max == max(paper.stages["reefed_1_fx_peak"],
                                                 paper.stages["reefed_2_fx_peak"],
                                                 paper.stages["full_fx_peak"])
+
+
+# The per-stage t / t_i bands: a grid that misses u = 1 exactly, where the force jumps
+# (the radial motion stops at r_r) and either side would be the stage's.
+STAGE_GRID = np.linspace(0.0, 2.0, 28)
+
+
+def _stage_band_values(case, stages, t_max):
+    """The kernel's t / t_i band values of one case: the whole case's, then each reefed
+    stage's and the full stage's (a row each)."""
+    p = api.batch_parameters(pd.DataFrame([{**case, **_reefing(stages)}]), t_max=t_max, **TIGHT)[0]
+    segments = len(stages) + 2
+    values = np.empty(segments * STAGE_GRID.size)
+    out, no_axis = np.empty(k.N_OUT), np.empty(0)
+    k.integrate_on_grids(p, no_axis, out, np.empty((0, k.N_HIST)), k.new_work(),
+                         k.CaseBands((no_axis, no_axis, no_axis, STAGE_GRID), np.ones(k.N_CASE_SCALES),
+                                     (no_axis, no_axis, no_axis, values),
+                                     np.empty((8192, k.STEP_ROWS, k.N_STATE))))
+    return values.reshape(segments, STAGE_GRID.size)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["two_stages", "tight_first", "skipped_first", "early_release",
+                                  "skipped_middle"])
+def test_the_per_stage_bands_are_each_stages_force_over_its_own_inflation_time(name):
+    # stage k's row holds f_x at t* = t_start + u (t_reached - t_start) of the reference's
+    # stage, up to its release (the full stage's: to the end), NaN after it and for a stage
+    # that did not inflate from its start to its radius (skipped, tight, released before)
+    case, stages = STAGED[name]
+    t_max = 300.0
+    ref = solve_staged_reference(case, stages, t_max=t_max)
+    rows = _stage_band_values(case, stages, t_max)
+    whole = ref["t_full"]
+    expected_whole = [at(ref, u * whole)[1] if u * whole <= ref["t_end"] else math.nan for u in STAGE_GRID]
+    np.testing.assert_allclose(rows[0], expected_whole, rtol=1e-6, atol=1e-7)
+    inflating = 0
+    for row, entry in zip(rows[1:], ref["stages"], strict=True):
+        t_i = entry["t_reached"] - entry["t_start"]
+        if not t_i > 0.0:  # NaN (not reached) or 0 (tight)
+            assert np.isnan(row).all(), entry
+            continue
+        inflating += 1
+        end = min(entry["t_release"] if not math.isnan(entry["t_release"]) else math.inf, ref["t_end"])
+        times = entry["t_start"] + STAGE_GRID * t_i
+        expected = [at(ref, t)[1] if t <= end else math.nan for t in times]
+        np.testing.assert_allclose(row, expected, rtol=1e-6, atol=1e-7, err_msg=str(entry))
+        assert np.isfinite(row[STAGE_GRID <= 1.0]).all()  # the stage's opening is on [0, 1]
+    assert inflating >= 1
+
+
+def test_an_unreefed_case_has_no_stage_bands():
+    # with segments for stages the case does not have, they stay NaN; the whole case's row
+    # is the one an unreefed band pass computes
+    case = CASES[0]
+    plain = _stage_band_values(case, [], 300.0)
+    assert plain.shape == (2, STAGE_GRID.size)
+    whole_only = np.empty(STAGE_GRID.size)
+    p = api.batch_parameters(pd.DataFrame([case]), t_max=300.0, **TIGHT)[0]
+    no_axis = np.empty(0)
+    k.integrate_on_grids(p, no_axis, np.empty(k.N_OUT), np.empty((0, k.N_HIST)), k.new_work(),
+                         k.CaseBands((no_axis, no_axis, no_axis, STAGE_GRID), np.ones(k.N_CASE_SCALES),
+                                     (no_axis, no_axis, no_axis, whole_only),
+                                     np.empty((8192, k.STEP_ROWS, k.N_STATE))))
+    assert plain[0].tobytes() == whole_only.tobytes()
+    # one segment beyond the whole case's is the full stage's, from t* = 0: the same values
+    np.testing.assert_array_equal(plain[1], whole_only)

@@ -87,10 +87,18 @@ def test_no_cross_check_without_its_parameters_or_from_another_time_origin(reefe
     assert "entries per list" in cross_check(experiment, fx["cases"])["reason"]
 
 
+def test_the_bands_per_stage_have_their_figure_and_section(reefed):
+    fx, text = reefed
+    assert "## Force-history envelope per stage" in text
+    assert "](figures/stage_force_envelope.png)" in text
+    assert (fx["dir"] / "figures" / "stage_force_envelope.png").stat().st_size > 10_000
+
+
 def test_an_unreefed_report_has_no_stage_sections(tmp_path):
     fx = write_envelope_fixture(tmp_path / "u", n=400, n_failed=0)
     text = write_report(fx["dir"]).read_text()
     assert "## Loads per stage" not in text and "Stage that governs" not in text and "Cross-check: the staged" not in text
+    assert "per stage" not in text and not (fx["dir"] / "figures" / "stage_force_envelope.png").exists()
 
 
 def test_the_cross_check_wires_the_stages_as_docs_reefing_md_does():
