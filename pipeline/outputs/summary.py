@@ -254,7 +254,9 @@ def convergence_statement(envelope: Mapping, unit: str) -> str:
         return ""
     parts = [f"N = {format_sig(n)}: {format_sig(v)}{unit if v is not None else ''}"
              for n, v in zip(entry.get("n_cases") or [], entry.get("design_load") or [])]
-    head = "Design load from the first N/4, N/2 and N cases: " + "; ".join(parts) + "."
+    what = ("Design load" if math.isfinite(design_load_of(envelope)[0])
+            else "The same statistic (not a design load: there is none)")
+    head = f"{what} from the first N/4, N/2 and N cases: " + "; ".join(parts) + "."
     if entry.get("converged") is False:
         return f"> **WARNING: {entry.get('note')}.** {head}"
     return f"{head} Convergence: {entry.get('note')}."
@@ -267,7 +269,9 @@ def plausibility_statement(envelope: Mapping) -> str:
     if not isinstance(entry, Mapping) or entry.get("design_opening_load_factor") is None:
         return ""
     bound = format_sig(entry.get("c_x_plausible_max"), 2)
-    text = (f"At the design load's statistic the opening-load factor C_x = F / (q0 C_D0 S_0) is "
+    where = ("the design load's statistic" if math.isfinite(design_load_of(envelope)[0])
+             else "the same statistic (no design load)")
+    text = (f"At {where} the opening-load factor C_x = F / (q0 C_D0 S_0) is "
             f"{format_sig(entry.get('design_opening_load_factor'))} (model only "
             f"{format_sig(entry.get('design_opening_load_factor_model'))}) and the payload's load factor "
             f"{format_sig(entry.get('design_payload_load_factor'))} g (model only "

@@ -92,3 +92,19 @@ def test_without_a_design_load_its_row_holds_no_number(fixture_dir, tmp_path):
     row = next(line for line in lines if line.startswith("| design load:"))
     assert row.count("none (above)") == row.count("|") - 2
     assert format_sig(env["peak_force_N"][statistic]) not in row
+
+
+def test_without_a_design_load_its_convergence_and_load_factor_are_not_called_one(fixture_dir, tmp_path):
+    from pipeline.outputs.summary import convergence_statement, plausibility_statement
+
+    info = write_envelope_fixture(tmp_path / "nodl", n=2500, name="nodl", seed=3, n_failed=0)
+    env = json.loads((info["dir"] / "envelope.json").read_text())
+    env["plausibility"] = {"design_opening_load_factor": 1.2, "design_opening_load_factor_model": 1.1,
+                           "design_payload_load_factor": 5.0, "design_payload_load_factor_model": 4.8,
+                           "c_x_plausible_max": 5.0, "implausible": False}
+    assert convergence_statement(env, " N").startswith("Design load from the first N/4")
+    assert plausibility_statement(env).startswith("At the design load's statistic")
+    env["design_load_N"] = None
+    for text in (convergence_statement(env, " N"), plausibility_statement(env)):
+        assert text and "design load's" not in text and not text.startswith("Design load")
+        assert "no design load" in text or "not a design load" in text
