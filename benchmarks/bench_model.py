@@ -5,7 +5,8 @@ Usage:  python benchmarks/bench_model.py [--n 100000] [--n-scipy 200] [--rtol 1e
 Prints the batch rate on one thread and on all threads (best of --repeat runs, the thread
 counts alternating, so that a shared machine's load falls on both alike) of the kernel on
 its parameter matrix (``run_kernel``) and of ``inflate_batch`` (the same, with the
-DataFrames in and out, serial pandas work), where the time
+DataFrames in and out, serial pandas work), beside the host's own scaling over the same
+threads on a pure arithmetic loop (the ceiling of the kernel's); where the time
 of a case goes (accepted steps, right-hand-side evaluations; the kernel's vector parts on
 their own: a Dormand-Prince step of LANES cases side by side, ``lane_step``, and its
 ordinary bookkeeping, ``lane_advance``, per case-step and per right-hand side; one scalar
@@ -14,6 +15,13 @@ peak search, starts and ends), and the per-case time of scipy.integrate.solve_iv
 same rtol and atol) on a sample of the same cases, with the equations written out
 separately in tests/reference_model.py; and the kernel's time per case of the same cases
 opening in three stages (two reefed, ``reefed_family``), on one thread.
+
+With ``--before COMMIT``: the kernel of that commit (``benchmarks/kernel_before.py``)
+and this one on the same unreefed cases in one process, one thread, in turns for
+``--pairs`` pairs (each kernel three times in turn, the best of each; which goes first
+alternating), after checking that their results and statuses are bit-equal; prints, in
+CPU time and in wall time, the median of the paired ratios (this / before) with its
+distribution-free 95 % interval.
 """
 
 from __future__ import annotations
@@ -153,6 +161,77 @@ def lane_nanoseconds(cases: pd.DataFrame, rtol: float, atol: float, repeat: int)
     return 1e9 * best_step / kernel.LANES, 1e9 * best_advance / kernel.LANES
 
 
+@numba.njit(parallel=True)
+def _arithmetic_blocks(n_blocks, iterations):
+    """A pure arithmetic load in parallel blocks (no memory traffic, no allocation): the
+    host's own scaling over threads, against which the kernel's is read."""
+    out = np.empty(n_blocks)
+    for b in numba.prange(n_blocks):
+        x = 1.0 + b * 1e-9
+        for _ in range(iterations):
+            x = x * 1.0000001 + 1e-9
+        out[b] = x
+    return out
+
+
+def host_scaling(threads: int, repeat: int) -> float:
+    """Time on one thread over time on ``threads`` of :func:`_arithmetic_blocks` (256
+    blocks, about a second on one thread), best of ``repeat`` each, alternating."""
+    _arithmetic_blocks(2, 10)
+    best = {1: math.inf, threads: math.inf}
+    for _ in range(repeat):
+        for n_threads in best:
+            numba.set_num_threads(n_threads)
+            start = time.perf_counter()
+            _arithmetic_blocks(256, 2_000_000)
+            best[n_threads] = min(best[n_threads], time.perf_counter() - start)
+    numba.set_num_threads(threads)
+    return best[1] / best[threads]
+
+
+def compare_before(commit: str, n: int, rtol: float, atol: float, pairs: int) -> None:
+    """This kernel against ``commit``'s on the same unreefed cases (module notes)."""
+    from benchmarks.kernel_before import load_kernel, median_interval, run_before
+    from pipeline.model.api import block_count
+
+    before = load_kernel(commit)
+    blocks = block_count(n)  # run_kernel's: the lanes drain at the end of every block
+    params = np.ascontiguousarray(batch_parameters(dgb_family(n), rtol=rtol, atol=atol))
+    numba.set_num_threads(1)
+    out_before, status_before = run_before(before, params, blocks)  # compiles or loads its cache
+    out, status = run_kernel(params)
+    same = (np.array_equal(status, status_before)
+            and out[:, :before.N_OUT].tobytes() == out_before.tobytes())
+    print(f"{n} cases, rtol {rtol:g}: results and statuses bit-equal to {commit}'s: {same}")
+    if not same:
+        raise SystemExit(1)
+    # A pair: each kernel three times in turn (which starts alternating by pair), the best of
+    # each; CPU time of the process (which the hypervisor's steal does not count) and wall
+    # time. Bursts of steal hit single runs: the best of three keeps the pair clean.
+    clocks = {"cpu": time.process_time, "wall": time.perf_counter}
+    best = {(clock, which): [] for clock in clocks for which in ("this", "before")}
+    for i in range(pairs):
+        runs = {key: math.inf for key in best}
+        order = ("this", "before") if i % 2 == 0 else ("before", "this")
+        for _ in range(3):
+            for which in order:
+                started = {clock: read() for clock, read in clocks.items()}
+                if which == "this":
+                    run_kernel(params)
+                else:
+                    run_before(before, params, blocks)
+                for clock, read in clocks.items():
+                    runs[clock, which] = min(runs[clock, which], read() - started[clock])
+        for key, value in runs.items():
+            best[key].append(value)
+    for clock in clocks:
+        this, then = np.array(best[clock, "this"]), np.array(best[clock, "before"])
+        median, low, high = median_interval(this / then)
+        print(f"{clock} time, one thread, {pairs} pairs (best of 3 each): this {1e6 * np.median(this) / n:.2f} "
+              f"us a case, {commit} {1e6 * np.median(then) / n:.2f} (medians); paired ratio this / {commit}: "
+              f"median {median:.3f}, 95 % interval [{low:.3f}, {high:.3f}]")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100_000)
@@ -160,7 +239,12 @@ def main() -> None:
     parser.add_argument("--rtol", type=float, default=1e-8)
     parser.add_argument("--atol", type=float, default=DEFAULT_ATOL)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--before", help="a commit whose kernel to time against this one's")
+    parser.add_argument("--pairs", type=int, default=61, help="pairs of --before runs")
     args = parser.parse_args()
+    if args.before:
+        compare_before(args.before, args.n, args.rtol, args.atol, args.pairs)
+        return
 
     cases = dgb_family(args.n)
     inflate_batch(cases.iloc[:16], rtol=args.rtol, atol=args.atol)  # compile or load cache
@@ -178,6 +262,7 @@ def main() -> None:
             else:
                 result = inflate_batch(cases, rtol=args.rtol, atol=args.atol)
             seconds[what, n_threads] = min(seconds[what, n_threads], time.perf_counter() - start)
+    scaling = host_scaling(threads, args.repeat)
     numba.set_num_threads(1)
     reefed = np.ascontiguousarray(batch_parameters(reefed_family(cases), rtol=args.rtol,
                                                    atol=args.atol))
@@ -209,6 +294,8 @@ def main() -> None:
               f"us/case, {1e9 * per_case / steps:.0f} ns/step); {threads} threads: "
               f"{args.n / seconds[what, threads]:10,.0f} cases/s "
               f"(x{seconds[what, 1] / seconds[what, threads]:.2f})")
+    print(f"the host's own scaling, a pure arithmetic loop in the same blocks: {threads} threads "
+          f"x{scaling:.2f} one (the ceiling of the kernel's)")
     reefed_steps = float(np.mean(reefed_out[:, kernel.O_N_STEPS]))
     print(f"reefed (two stages, reefed_family), kernel, 1 thread: {1e6 * reefed_seconds / args.n:.2f} "
           f"us/case (x{reefed_seconds / args.n / kernel_per_case:.2f} the unreefed), "
