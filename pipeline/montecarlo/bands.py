@@ -101,6 +101,8 @@ FACTORED_LOW_FRACTION = 1e-3
 #: The fields of each band in a bands part (:func:`band_part`); the simulation's plan
 #: names them, so that parts stored otherwise are computed again, not merged.
 BAND_PART_FIELDS = ("edges", "slots", "n_cases")
+
+
 def reefed_stage_count(cases: Columns) -> int:
     """The reefed stages of a table of cases: the last stage i whose reefed radius
     ``reef_radius_i`` is given (not NaN) for some case (0 unreefed)."""

@@ -23,13 +23,7 @@ from pipeline.io import read_json_object
 from pipeline.contracts.experiment import EXPERIMENT_FILE, read_experiment_record
 from pipeline.contracts.plan import check_results_match_cases
 from pipeline.errors import InputError
-from pipeline.model.inputs import (
-    NORMALIZED_AXIS,
-    REEFED_STAGES_MAX,
-    STAGE_NORMALIZED_AXIS,
-    stage_normalized_axes,
-    stage_of_axis,
-)
+from pipeline.model.inputs import NORMALIZED_AXIS, REEFED_STAGES_MAX, stage_normalized_axes
 from pipeline.physics.model_form import FACTORED_QUANTITY
 from pipeline.stats.keys import percentile_key
 
@@ -42,13 +36,9 @@ __all__ = [
     "BAND_UNITS",
     "BAND_PERCENTILES",
     "HISTORY_COLUMNS",
-    "NORMALIZED_AXIS",
     "REQUIRED_FILES",
     "RESULT_COLUMNS",
-    "STAGE_NORMALIZED_AXIS",
-    "stage_normalized_axes",
     "stage_axes_of",
-    "stage_of_axis",
     "OutputFolder",
     "band_unit_columns",
     "has_factored_bands",
@@ -60,17 +50,6 @@ __all__ = [
 BAND_PERCENTILES: tuple[float, ...] = (1.0, 5.0, 25.0, 50.0, 75.0, 95.0, 99.0, 99.865)
 #: The band columns of envelope.parquet (``p1`` ... ``p99_865``).
 BAND_COLUMNS: tuple[str, ...] = tuple(percentile_key(q) for q in BAND_PERCENTILES)
-def stage_axes_of(bands: pd.DataFrame | None) -> list[str]:
-    """The per-stage t / t_i axes of envelope.parquet with a drawn force band, in stage
-    order (reefed stage 1, 2, ..., the full stage)."""
-    if bands is None or bands.empty:
-        return []
-    median = percentile_key(50.0)
-    drawn = bands[(bands["quantity"] == "force_N") & np.isfinite(bands[median].to_numpy(dtype=float))]
-    axes = [a for a in dict.fromkeys(drawn["axis"]) if stage_of_axis(a) is not None]
-    return sorted(axes, key=lambda a: (stage_of_axis(a) == "full", a))
-
-
 #: Unit of each axis of envelope.parquet (its ``x`` on that axis's rows; column ``x_unit``).
 BAND_AXIS_UNITS: dict[str, str] = {"t_star": "1", "time_s": "s", NORMALIZED_AXIS: "1",
                                    **{a: "1" for a in stage_normalized_axes(REEFED_STAGES_MAX)}}
@@ -120,6 +99,17 @@ def has_factored_bands(bands: pd.DataFrame | None) -> bool:
 def band_unit_columns() -> dict[str, str]:
     """Column of envelope.parquet -> the column that holds its unit on each row."""
     return {"x": "x_unit", "bin_width": "value_unit", **{c: "value_unit" for c in BAND_COLUMNS}}
+
+
+def stage_axes_of(bands: pd.DataFrame | None) -> list[str]:
+    """The per-stage t / t_i axes of envelope.parquet with a drawn force band, in stage
+    order (reefed stage 1, 2, ..., the full stage: :func:`stage_normalized_axes`'s)."""
+    if bands is None or bands.empty:
+        return []
+    drawn = bands[(bands["quantity"] == "force_N")
+                  & np.isfinite(bands[percentile_key(50.0)].to_numpy(dtype=float))]
+    present = set(drawn["axis"])
+    return [a for a in stage_normalized_axes(REEFED_STAGES_MAX) if a in present]
 
 
 @dataclass

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from pipeline.model.inputs import PAPER_X0, REEFED_STAGES_MAX
-from pipeline.outputs.folder import BAND_PERCENTILES, BAND_QUANTITY_LABELS, stage_normalized_axes, stage_of_axis
+from pipeline.model.inputs import PAPER_X0, REEFED_STAGES_MAX, stage_normalized_axes, stage_of_axis
+from pipeline.outputs.folder import BAND_PERCENTILES, BAND_QUANTITY_LABELS
 from pipeline.stats.keys import format_level, percentile_key
 
 __all__ = [

@@ -11,15 +11,16 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
+from pipeline.model.inputs import stage_of_axis
 from pipeline.outputs.folder import (
     BAND_COLUMNS,
     BAND_QUANTITY_LABELS,
     FACTORED_BANDS_ABSENT,
     OutputFolder,
     stage_axes_of,
-    stage_of_axis,
 )
 from pipeline.outputs.summary import as_float, design_load_of, format_sig
+from pipeline.report.stages import stage_name
 from pipeline.stats.keys import percentile_key, tolerance_key
 
 __all__ = ["MIN_COUNT_P99_865", "make_figures", "sensitivity_outputs"]
@@ -382,10 +383,6 @@ def _paired_bar_figure(plt, path: Path, names: Sequence[str], panels: Sequence[t
     plt.close(fig)
 
 
-def _stage_title(label: str) -> str:
-    return "Full stage" if label == "full" else f"Reefed stage {label.rsplit('_', 1)[1]}"
-
-
 def _figure_stage_bands(plt, folder: OutputFolder, path: Path) -> bool:
     """A reefed experiment's force bands per stage, each over the stage's own t / t_i."""
     axes_names = stage_axes_of(folder.bands)
@@ -400,7 +397,7 @@ def _figure_stage_bands(plt, folder: OutputFolder, path: Path) -> bool:
         ax.set_xlabel("(t - stage start) / stage inflation time [-]", fontsize=8)
         label = stage_of_axis(name)
         reached = "r_c = 1 at 1, to the case's end" if label == "full" else "r_c = r_r at 1, to the disreef"
-        ax.set_title(f"{_stage_title(label)}: force over its own t / t_i\n"
+        ax.set_title(f"{stage_name(label).capitalize()}: force over its own t / t_i\n"
                      f"({BAND_QUANTITY_LABELS['force_N']}; {reached})", fontsize=9)
         twin = _band_panel_notes(ax, frame)
         if twin is not None and ax is axes[0][0]:
