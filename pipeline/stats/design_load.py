@@ -183,11 +183,11 @@ def design_load_convergence(inflated: np.ndarray, values: np.ndarray) -> dict[st
     out.update(relative_spread=spread, converged=bool(converged))
     if converged:
         out.update(cases_suggested=None,
-                   note=f"the design load at N/4, N/2 and N agrees within {100 * CONVERGENCE_TOLERANCE:g} %")
+                   note=f"the limit at N/4, N/2 and N agrees within {100 * CONVERGENCE_TOLERANCE:g} %")
     else:
         suggested = _power_of_two(n * (spread / CONVERGENCE_TOLERANCE) ** 2)
         out.update(cases_suggested=suggested,
-                   note=(f"the run is too short for its tail: the design load at N/4 or N/2 differs from that at "
+                   note=(f"the run is too short for its tail: the limit at N/4 or N/2 differs from that at "
                          f"N by {100 * spread:.3g} % (tolerance {100 * CONVERGENCE_TOLERANCE:g} %); about "
                          f"{suggested} cases would do (the spread of an order statistic falls as 1/sqrt(N))"))
     return out

@@ -107,4 +107,5 @@ def test_without_a_design_load_its_convergence_and_load_factor_are_not_called_on
     env["design_load_N"] = None
     for text in (convergence_statement(env, " N"), plausibility_statement(env)):
         assert text and "design load's" not in text and not text.startswith("Design load")
+        assert "the design load" not in text  # nor in the convergence note it quotes
         assert "no design load" in text or "not a design load" in text
