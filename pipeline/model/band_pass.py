@@ -77,6 +77,10 @@ def run_kernel_bands(params: np.ndarray, grid_t_star: np.ndarray, grid_time: np.
         time_factored = time
         log_edges = np.ascontiguousarray(factored.log_force_edges, dtype=float)
     edges = tuple(np.ascontiguousarray(e, dtype=float) for e in (fx_edges, force_edges)) + (log_edges,)
+    slot_limit = np.iinfo(_k.NEAR_COUNT_DTYPE).max - 1  # a slot is NEAR_COUNT_DTYPE; n_edges + 2 slots
+    if any(e.size > slot_limit for e in edges):
+        raise ValueError(f"edges: at most {slot_limit} bin edges a band (its slots are "
+                         f"{np.dtype(_k.NEAR_COUNT_DTYPE).name}), got {[e.size for e in edges]}")
     if stage_axes not in (0, *range(2, _k.REEFED_STAGES + 2)):
         raise ValueError(f"stage_axes: expected 0 or 2 to {_k.REEFED_STAGES + 1} (the reefed stages + 1), "
                          f"got {stage_axes!r}")

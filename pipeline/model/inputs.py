@@ -259,6 +259,9 @@ RESULT_COLUMNS: dict[str, str] = {
 # opening. Stages are numbered 1.. in the order they open; times t* from t* = 0.
 # ---------------------------------------------------------------------------------------
 REEFED_STAGES_MAX = 3
+#: The most bins a band's histogram may have: the kernel counts its n_bins + 3 slots
+#: (underflow, bins, overflow, NaN) in uint16 (pipeline.model.kernel.NEAR_COUNT_DTYPE).
+BAND_BINS_MAX = 65_000
 #: The stages' names, by the kernel's stage code: 0 the full opening, i the reefed stage i.
 STAGE_LABELS: tuple[str, ...] = ("full", *(f"reefed_{i}" for i in range(1, REEFED_STAGES_MAX + 1)))
 #: The reefed stages' per-case inputs (columns of cases.parquet of a reefed experiment only)

@@ -177,14 +177,24 @@ N_BANDS = 6
 # Rows of the kept-steps buffer of a lane of integrate_batch_bands (doubled for a case
 # that needs more: about 45 steps is a typical case, both phases).
 STEPS_CAPACITY = 1024
+# A block's cases are counted into uint16 histograms of its own (integrate_batch_bands), added
+# to the caller's int64 ones after at most NEAR_COUNT_CASES cases: a case adds one count to a
+# row, so no slot can overflow.
+NEAR_COUNT_DTYPE = np.uint16
+NEAR_COUNT_CASES = 65535
+# An ended case's slots wait in a row of BandCounts.pending; every PENDING_CASES cases they
+# are counted a histogram row at a time (:func:`_count_pending`), so that the counting
+# walks one row of a histogram at a time, not one slot in each of ~600 rows per case.
+PENDING_CASES = 512
 # Rows of a kept step (integrate_on_grids' buffer of the case's steps, N_STATE columns):
 # its starting state and its 4 dense-output rows (kept only for a step whose force
-# samples are not all finite), (t, h, t_end, phase) (columns KS_*), and its force samples
-# (W_FORCES).
-STEP_Y, STEP_Q, STEP_TIMES, STEP_FORCES = 0, 1, 5, 6
+# samples are not all finite), (t, h, t_end, phase, 1 / h) (columns KS_*), and the
+# quartic (f0, a1, a2, a3, a4) through its force samples (W_FORCES, QUARTIC), or, where
+# they are not all finite, the samples (and 1 / h NaN: the model point by point).
+STEP_Y, STEP_Q, STEP_TIMES, STEP_QUARTIC = 0, 1, 5, 6
 STEP_ROWS = 7
 # Columns of row STEP_TIMES of a kept step.
-KS_T, KS_H, KS_T_END, KS_PHASE = range(4)
+KS_T, KS_H, KS_T_END, KS_PHASE, KS_INV_H = range(5)
 
 # Status codes (names in pipeline.model.api.STATUS_NAMES).
 ST_INFLATED = 0
@@ -277,8 +287,11 @@ CaseBands = namedtuple("CaseBands", ("grids", "scales", "values", "steps"))
 #: (one row per case, or one with no points), results and statuses.
 Batch = namedtuple("Batch", ("params", "grids", "hists", "out", "status"))
 #: A batch's band counting: whether it counts (``on``), the band grids (G_*), the
-#: cases' scales (CS_*), the bin edges (E_*) and the histograms (B_*).
-BandCounts = namedtuple("BandCounts", ("on", "grids", "case_scales", "edges", "counts"))
+#: cases' scales (CS_*), the bin edges (E_*), the histograms (B_*, NEAR_COUNT_DTYPE), and
+#: the slots of the cases ended but not yet counted (``pending``: a row per case, the
+#: histograms' rows one after another, B_* order; ``n_pending``: int64[1], how many).
+BandCounts = namedtuple("BandCounts", ("on", "grids", "case_scales", "edges", "counts",
+                                       "pending", "n_pending"))
 #: The per-lane memory of a batch: the case in each lane (-1: none), the lanes' scratch
 #: arrays, run records, kept-steps buffers and band values buffers (G_*).
 LaneCases = namedtuple("LaneCases", ("case_of", "works", "runs", "steps", "values"))
@@ -1625,8 +1638,9 @@ def _samples_finite(forces):
 @njit(inline="always", **STEP_JIT_OPTIONS)
 def _keep_step(cursor, steps, step, t_end, held, forces):
     """Keep the accepted step (:class:`Dense`) cut at t_end (phase ``held``) as the next
-    row of ``steps`` for the case's band values: its times and force samples, and its
-    starting state and dense output where the samples are not all finite. A full buffer
+    row of ``steps`` for the case's band values: its times and the quartic through its
+    force samples, or, where they are not all finite, the samples, its starting state and
+    dense output (and 1 / h NaN). A full buffer
     sets the cursor's count to STEPS_OVERFLOW (the caller integrates again with more
     room)."""
     n = int(cursor[C_KEPT])
@@ -1640,9 +1654,14 @@ def _keep_step(cursor, steps, step, t_end, held, forces):
     kept[STEP_TIMES, KS_H] = step.h
     kept[STEP_TIMES, KS_T_END] = t_end
     kept[STEP_TIMES, KS_PHASE] = PHASE_HELD if held else PHASE_OPENING
-    for i in range(N_FORCE_SAMPLES):
-        kept[STEP_FORCES, i] = forces[i]
-    if not _samples_finite(forces):
+    if _samples_finite(forces):
+        kept[STEP_TIMES, KS_INV_H] = 1.0 / step.h
+        quartic = kept[STEP_QUARTIC]
+        quartic[0], quartic[1], quartic[2], quartic[3], quartic[4] = _step_quartic(forces)
+    else:
+        kept[STEP_TIMES, KS_INV_H] = np.nan
+        for i in range(N_FORCE_SAMPLES):
+            kept[STEP_QUARTIC, i] = forces[i]
         for i in range(N_STATE):
             kept[STEP_Y, i] = step.y[i]
             for j in range(4):
@@ -1661,54 +1680,51 @@ def _step_quartic(forces):
             Q40 * f0 + Q41 * f1 + Q42 * f2 + Q43 * f3 + Q44 * f4)
 
 
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _replay_grid(steps, n_kept, model, axis, scale, values):
+    """f_x at the band grid points t* = axis[i] * scale (from the first at or after t* = 0)
+    into values[i], each from the first kept step that ends at or after it: on the step's
+    quartic, (f0 + theta (a1 + theta (a2 + theta (a3 + theta a4)))), theta = (t* - t) / h,
+    or from the model on its dense output where it has none (:func:`_record_force`).
+    Points past the last step are left as they are. One walk over points and steps
+    together: a step holds about two points of a grid."""
+    n = axis.shape[0]
+    i = _first_point(axis, scale)
+    s = 0
+    while i < n and s < n_kept:
+        x = axis[i] * scale
+        times = steps[s, STEP_TIMES]
+        if x > times[KS_T_END]:
+            s += 1
+            continue
+        inv_h = times[KS_INV_H]
+        if inv_h == inv_h:
+            quartic = steps[s, STEP_QUARTIC]
+            theta = (x - times[KS_T]) * inv_h
+            values[i] = quartic[0] + theta * (quartic[1] + theta * (quartic[2] + theta * (
+                quartic[3] + theta * quartic[4])))
+            i += 1
+        else:
+            step = Dense(times[KS_T], times[KS_H], steps[s, STEP_Y], steps[s, STEP_Q:STEP_Q + 4])
+            i = _record_force(axis, scale, i, step, times[KS_T_END], model,
+                              times[KS_PHASE] == PHASE_HELD, values)
+            s += 1
+
+
 @njit(**STEP_JIT_OPTIONS)
 def _replay_bands(steps, n_kept, model, t_inflation, band_grids, scales, values):
-    """The band values of an ended case from its kept steps, in one walk over them, into
-    values[G_*] (one buffer per grid of ``band_grids``): on t*, on the time grid times
-    scales[CS_TIME_TO_T_STAR] and times scales[CS_TIME_TO_T_STAR_FACTORED], and (for a
-    case that inflated) on t / t_i*. A step's values come from the quartic through its
-    force samples (its coefficients computed once for every grid), or from the model on
-    its dense output point by point where the samples are not all finite."""
-    grid_t_star, grid_time = band_grids[G_T_STAR], band_grids[G_TIME]
-    grid_factored, grid_t_normalized = band_grids[G_TIME_FACTORED], band_grids[G_T_NORMALIZED]
-    to_t_star, to_t_star_factored = scales[CS_TIME_TO_T_STAR], scales[CS_TIME_TO_T_STAR_FACTORED]
-    normalized = math.isfinite(t_inflation)
-    i_star = _first_point(grid_t_star, 1.0)
-    i_time = _first_point(grid_time, to_t_star)
-    i_factored = _first_point(grid_factored, to_t_star_factored)
-    i_norm = _first_point(grid_t_normalized, t_inflation)
-    for s in range(n_kept):
-        kept = steps[s]
-        t, h, t_end = kept[STEP_TIMES, KS_T], kept[STEP_TIMES, KS_H], kept[STEP_TIMES, KS_T_END]
-        forces = kept[STEP_FORCES]
-        if _samples_finite(forces):
-            quartic = _step_quartic(forces)
-            span = (t, h, t_end)
-            i_star = _interpolate_forces(grid_t_star, 1.0, i_star, span, quartic,
-                                         values[G_T_STAR])
-            i_time = _interpolate_forces(grid_time, to_t_star, i_time, span, quartic,
-                                         values[G_TIME])
-            i_factored = _interpolate_forces(grid_factored, to_t_star_factored, i_factored, span,
-                                             quartic, values[G_TIME_FACTORED])
-            if normalized:
-                i_norm = _interpolate_forces(grid_t_normalized, t_inflation, i_norm, span,
-                                             quartic, values[G_T_NORMALIZED])
-        else:
-            held = kept[STEP_TIMES, KS_PHASE] == PHASE_HELD
-            step = Dense(t, h, kept[STEP_Y], kept[STEP_Q:STEP_Q + 4])
-            i_star = _record_force(grid_t_star, 1.0, i_star, step, t_end, model, held,
-                                   values[G_T_STAR])
-            i_time = _record_force(grid_time, to_t_star, i_time, step, t_end, model, held,
-                                   values[G_TIME])
-            i_factored = _record_force(grid_factored, to_t_star_factored, i_factored, step,
-                                       t_end, model, held, values[G_TIME_FACTORED])
-            if normalized:
-                i_norm = _record_force(grid_t_normalized, t_inflation, i_norm, step, t_end,
-                                       model, held, values[G_T_NORMALIZED])
-        if (i_star == grid_t_star.shape[0] and i_time == grid_time.shape[0]
-                and i_factored == grid_factored.shape[0]
-                and (i_norm == grid_t_normalized.shape[0] or not normalized)):
-            break
+    """The band values of an ended case from its kept steps, grid by grid
+    (:func:`_replay_grid`), into values[G_*] (one buffer per grid of ``band_grids``): on
+    t*, on the time grid times scales[CS_TIME_TO_T_STAR] and times
+    scales[CS_TIME_TO_T_STAR_FACTORED], and (for a case that inflated) on t / t_i*."""
+    _replay_grid(steps, n_kept, model, band_grids[G_T_STAR], 1.0, values[G_T_STAR])
+    _replay_grid(steps, n_kept, model, band_grids[G_TIME], scales[CS_TIME_TO_T_STAR],
+                 values[G_TIME])
+    _replay_grid(steps, n_kept, model, band_grids[G_TIME_FACTORED],
+                 scales[CS_TIME_TO_T_STAR_FACTORED], values[G_TIME_FACTORED])
+    if math.isfinite(t_inflation):
+        _replay_grid(steps, n_kept, model, band_grids[G_T_NORMALIZED], t_inflation,
+                     values[G_T_NORMALIZED])
 
 
 @njit(**STEP_JIT_OPTIONS)
@@ -1750,9 +1766,10 @@ def _replay_stage_bands(steps, n_kept, model, out, grid, values):
             if t_end <= 0.0:  # before the stage; at its start, its own first step holds u = 0
                 continue
             h = kept[STEP_TIMES, KS_H]
-            forces = kept[STEP_FORCES]
-            if _samples_finite(forces):
-                i = _interpolate_forces(grid, t_i, i, (t, h, t_end), _step_quartic(forces), block)
+            if kept[STEP_TIMES, KS_INV_H] == kept[STEP_TIMES, KS_INV_H]:
+                a = kept[STEP_QUARTIC]
+                i = _interpolate_forces(grid, t_i, i, (t, h, t_end), (a[0], a[1], a[2], a[3], a[4]),
+                                        block)
             else:
                 held = kept[STEP_TIMES, KS_PHASE] == PHASE_HELD
                 i = _record_force(grid, t_i, i, Dense(t, h, kept[STEP_Y], kept[STEP_Q:STEP_Q + 4]),
@@ -1797,18 +1814,23 @@ def _count_row(values, scale, edges, counts):
         counts[g, _histogram_slot(values[g] * scale, edges, bins_per_unit)] += 1
 
 
+@njit(inline="always", **STEP_JIT_OPTIONS)
+def _log_or_low(x):
+    """ln x for x > 0; -inf for x <= 0 (the underflow of a log band); NaN for NaN."""
+    if x > 0.0:
+        return math.log(x)
+    if x <= 0.0:
+        return -math.inf
+    return x
+
+
 @njit(**STEP_JIT_OPTIONS)
 def _count_log_row(values, scale, edges, counts):
     """counts[g, slot of ln(values[g] * scale)] += 1 for every grid point g (one case): a
     value at or below zero in the underflow, NaN in the NaN slot."""
     bins_per_unit = (edges.shape[0] - 1) / (edges[edges.shape[0] - 1] - edges[0])
     for g in range(values.shape[0]):
-        x = values[g] * scale
-        if x > 0.0:
-            x = math.log(x)
-        elif x <= 0.0:
-            x = -math.inf
-        counts[g, _histogram_slot(x, edges, bins_per_unit)] += 1
+        counts[g, _histogram_slot(_log_or_low(values[g] * scale), edges, bins_per_unit)] += 1
 
 
 @njit(**JIT_OPTIONS)
@@ -1827,22 +1849,62 @@ def log_histogram_counts(values, edges, counts):
 
 
 @njit(**STEP_JIT_OPTIONS)
-def _count_case(values, scales, edges, counts):
-    """A case's band values (one buffer per band grid, G_*) into the histograms
-    ``counts`` (B_*) over ``edges`` (E_*), with the case's ``scales`` (CS_*): the model's
-    f_x and force, and, where there are factored bands, ln of the force times the
-    case's force factor (see :func:`integrate_batch_bands`)."""
+def _slot_row(values, scale, edges, slots, at):
+    """slots[at + g] = the slot of values[g] * scale over ``edges`` for every grid point g
+    (:func:`_count_row`'s); returns at + len(values)."""
+    bins_per_unit = (edges.shape[0] - 1) / (edges[edges.shape[0] - 1] - edges[0])
+    for g in range(values.shape[0]):
+        slots[at + g] = _histogram_slot(values[g] * scale, edges, bins_per_unit)
+    return at + values.shape[0]
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _log_slot_row(values, scale, edges, slots, at):
+    """As :func:`_slot_row` for ln(values[g] * scale) (:func:`_count_log_row`'s slot)."""
+    bins_per_unit = (edges.shape[0] - 1) / (edges[edges.shape[0] - 1] - edges[0])
+    for g in range(values.shape[0]):
+        slots[at + g] = _histogram_slot(_log_or_low(values[g] * scale), edges, bins_per_unit)
+    return at + values.shape[0]
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _pend_case(values, scales, counting):
+    """A case's band values (one buffer per band grid, G_*) as their slots in the next row
+    of counting.pending (:class:`BandCounts`), in the histograms' order (B_*), with the
+    case's ``scales`` (CS_*): the model's f_x and force, and, where there are factored
+    bands, ln of the force times the case's force factor (see
+    :func:`integrate_batch_bands`); counted when the rows are full."""
+    edges = counting.edges
+    row = counting.pending[counting.n_pending[0]]
     force = scales[CS_FORCE]
-    _count_row(values[G_T_STAR], 1.0, edges[E_FX], counts[B_T_STAR_FX])
-    _count_row(values[G_TIME], force, edges[E_FORCE], counts[B_TIME_FORCE])
-    _count_row(values[G_T_NORMALIZED], 1.0, edges[E_FX], counts[B_T_NORMALIZED_FX])
-    _count_row(values[G_T_NORMALIZED], force, edges[E_FORCE], counts[B_T_NORMALIZED_FORCE])
+    at = _slot_row(values[G_T_STAR], 1.0, edges[E_FX], row, 0)
+    at = _slot_row(values[G_TIME], force, edges[E_FORCE], row, at)
+    at = _slot_row(values[G_T_NORMALIZED], 1.0, edges[E_FX], row, at)
+    at = _slot_row(values[G_T_NORMALIZED], force, edges[E_FORCE], row, at)
     if edges[E_LOG_FORCE_FACTORED].shape[0] >= 2:
         factored = scales[CS_FORCE_FACTORED]
-        _count_log_row(values[G_TIME_FACTORED], factored, edges[E_LOG_FORCE_FACTORED],
-                       counts[B_TIME_FORCE_FACTORED])
-        _count_log_row(values[G_T_NORMALIZED], factored, edges[E_LOG_FORCE_FACTORED],
-                       counts[B_T_NORMALIZED_FORCE_FACTORED])
+        at = _log_slot_row(values[G_TIME_FACTORED], factored, edges[E_LOG_FORCE_FACTORED], row, at)
+        _log_slot_row(values[G_T_NORMALIZED], factored, edges[E_LOG_FORCE_FACTORED], row, at)
+    counting.n_pending[0] += 1
+    if counting.n_pending[0] == counting.pending.shape[0]:
+        _count_pending(counting)
+
+
+@njit(**STEP_JIT_OPTIONS)
+def _count_pending(counting):
+    """Count the pending cases' slots (:func:`_pend_case`) into counting.counts, a
+    histogram row at a time, and empty the pending rows."""
+    pending, n = counting.pending, counting.n_pending[0]
+    at = 0
+    for b in range(N_BANDS):
+        histogram = counting.counts[b]
+        for g in range(histogram.shape[0]):
+            row = histogram[g]
+            column = at + g
+            for k in range(n):
+                row[pending[k, column]] += 1
+        at += histogram.shape[0]
+    counting.n_pending[0] = 0
 
 
 @njit(inline="always", **STEP_JIT_OPTIONS)
@@ -2466,7 +2528,7 @@ def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
             if done:
                 batch.status[c] = code
                 if counting.on:
-                    _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
+                    _pend_case(mine, counting.case_scales[c], counting)
                 case_of[l] = -1
                 continue
         g = c if own_grids else 0
@@ -2485,7 +2547,7 @@ def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
             if mine[G_T_NORMALIZED].shape[0] > counting.grids[G_T_NORMALIZED].shape[0]:
                 _replay_stage_bands(cases.steps[l], n_kept, model, batch.out[c],
                                     counting.grids[G_T_NORMALIZED], mine[G_T_NORMALIZED])
-            _count_case(mine, counting.case_scales[c], counting.edges, counting.counts)
+            _pend_case(mine, counting.case_scales[c], counting)
         case_of[l] = -1
     if case_of[l] >= 0:
         load_lane(lanes, l, batch.params[case_of[l]], run, work, True)
@@ -2502,7 +2564,7 @@ def integrate_cases(batch, lo, hi, counting, steps_capacity):
     batch.hists[i] (grids and hists have a row per case, or one row with no points for
     no history); with ``counting.on`` (:class:`BandCounts`), the band values of every
     case (on counting.grids, see :func:`integrate_on_grids`; counting.case_scales[i] case
-    i's, CS_*) added to the histograms counting.counts (B_*, int64[n_grid, n_edges + 2]
+    i's, CS_*) added to the histograms counting.counts (B_*, NEAR_COUNT_DTYPE[n_grid, n_edges + 2]
     each) over counting.edges (E_*).
 
     ``steps_capacity``: the steps that a lane's buffer holds at first (for the band
@@ -2551,6 +2613,8 @@ def integrate_cases(batch, lo, hi, counting, steps_capacity):
             if case_of[l] >= 0:
                 n_active += 1
         if n_active == 0:
+            if counting.on:
+                _count_pending(counting)
             return
         lane_step(lanes)
         if counting.on:
@@ -2572,7 +2636,8 @@ def integrate_batch_bands(params, band_grids, case_scales, edges, out, status, c
     factored one with no grid points where there are none; those of t / t_i* with a
     segment of n_grid rows per t / t_i* axis, :func:`_replay_stage_bands`, their count
     set by their rows), to which block b adds its
-    cases' counts in counts[B_*][b] (added to, not reset). The block count is theirs.
+    cases' counts in counts[B_*][b] (added to, not reset; counted first in uint16
+    histograms of the block's own, :data:`NEAR_COUNT_DTYPE`). The block count is theirs.
     Integer counts add exactly, so their sum over blocks is the same for any block or
     thread count. ``steps_capacity``: the opening's steps that a lane's buffer holds at
     first (STEPS_CAPACITY; doubled, and the case integrated again, for an opening that
@@ -2582,15 +2647,45 @@ def integrate_batch_bands(params, band_grids, case_scales, edges, out, status, c
     n = params.shape[0]
     n_blocks = counts[B_T_STAR_FX].shape[0]
     batch = Batch(params, np.empty((1, 0)), np.empty((1, 0, N_HIST)), out, status)
+    rows = 0
+    for b in range(N_BANDS):
+        rows += counts[b].shape[1]
     for block in prange(n_blocks):
         lo, hi = _block_bounds(n, n_blocks, block)
-        block_counts = (counts[B_T_STAR_FX][block], counts[B_TIME_FORCE][block],
-                        counts[B_T_NORMALIZED_FX][block], counts[B_T_NORMALIZED_FORCE][block],
-                        counts[B_TIME_FORCE_FACTORED][block],
-                        counts[B_T_NORMALIZED_FORCE_FACTORED][block])
-        integrate_cases(batch, lo, hi,
-                        BandCounts(True, band_grids, case_scales, edges, block_counts),
-                        steps_capacity)
+        counting = BandCounts(True, band_grids, case_scales, edges, _near_counts(counts, block),
+                              np.empty((PENDING_CASES, rows), dtype=NEAR_COUNT_DTYPE),
+                              np.zeros(1, dtype=np.int64))
+        for start in range(lo, hi, NEAR_COUNT_CASES):
+            integrate_cases(batch, start, min(hi, start + NEAR_COUNT_CASES), counting,
+                            steps_capacity)
+            _flush_near_counts(counting.counts, counts, block)
+
+
+@njit(**JIT_OPTIONS)
+def _near_counts(counts, block):
+    """Zero uint16 histograms shaped as block ``block``'s of ``counts`` (B_*): a case adds
+    one to one slot of every row, so they hold NEAR_COUNT_CASES cases' counts exactly, in
+    a quarter of int64's memory (the histograms' memory traffic is most of the counting's
+    cost, benchmarks/README.md)."""
+    return (np.zeros(counts[B_T_STAR_FX][block].shape, dtype=NEAR_COUNT_DTYPE),
+            np.zeros(counts[B_TIME_FORCE][block].shape, dtype=NEAR_COUNT_DTYPE),
+            np.zeros(counts[B_T_NORMALIZED_FX][block].shape, dtype=NEAR_COUNT_DTYPE),
+            np.zeros(counts[B_T_NORMALIZED_FORCE][block].shape, dtype=NEAR_COUNT_DTYPE),
+            np.zeros(counts[B_TIME_FORCE_FACTORED][block].shape, dtype=NEAR_COUNT_DTYPE),
+            np.zeros(counts[B_T_NORMALIZED_FORCE_FACTORED][block].shape, dtype=NEAR_COUNT_DTYPE))
+
+
+@njit(**JIT_OPTIONS)
+def _flush_near_counts(near, counts, block):
+    """Add the uint16 histograms ``near`` (:func:`_near_counts`) to block ``block``'s int64
+    ones of ``counts`` and zero them."""
+    for b in range(N_BANDS):
+        near_b = near[b]
+        far_b = counts[b][block]
+        for g in range(near_b.shape[0]):
+            for s in range(near_b.shape[1]):
+                far_b[g, s] += near_b[g, s]
+                near_b[g, s] = 0
 
 
 @njit(**JIT_OPTIONS)
@@ -2612,12 +2707,12 @@ def integrate_batch_history(params, grids, out, status, hist, n_blocks):
     n = params.shape[0]
     no_axis = np.empty(0)
     no_grids = (no_axis, no_axis, no_axis, no_axis)
-    no_counts = np.zeros((0, 2), dtype=np.int64)
+    no_counts = np.zeros((0, 2), dtype=NEAR_COUNT_DTYPE)  # integrate_cases' one type of counts
     for block in prange(n_blocks):
         lo, hi = _block_bounds(n, n_blocks, block)
         integrate_cases(Batch(params, grids, hist, out, status), lo, hi,
                         BandCounts(False, no_grids, np.ones((1, N_CASE_SCALES)),
                                    (no_axis, no_axis, no_axis),
                                    (no_counts, no_counts, no_counts, no_counts, no_counts,
-                                    no_counts)),
+                                    no_counts), no_counts, np.zeros(1, dtype=np.int64)),
                         0)

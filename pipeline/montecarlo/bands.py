@@ -65,6 +65,7 @@ from pipeline import io
 from pipeline.errors import InputError
 from pipeline.model import api as model_api
 from pipeline.model.inputs import (
+    BAND_BINS_MAX,
     DEFAULT_MODE,
     DEFAULT_POST_INFLATION,
     NORMALIZED_AXIS,
@@ -221,7 +222,11 @@ def factored_log_range(peaks_N: np.ndarray, relative_accuracy: float) -> tuple[f
     finite = peaks_N[np.isfinite(peaks_N) & (peaks_N > 0.0)]
     low, high = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 1.0)
     log_lo, log_hi = math.log(FACTORED_LOW_FRACTION * low), math.log(2.0 * high)
-    return log_lo, log_hi, max(1, math.ceil((log_hi - log_lo) / math.log1p(relative_accuracy)))
+    bins = max(1, math.ceil((log_hi - log_lo) / math.log1p(relative_accuracy)))
+    if bins > BAND_BINS_MAX:
+        raise InputError(f"band_relative_accuracy: {relative_accuracy!r} needs {bins} bins of ln(force) "
+                         f"over the pilot's peaks, more than {BAND_BINS_MAX}; expected a larger accuracy")
+    return log_lo, log_hi, bins
 
 
 def band_grids_from_pilot(cases_path: str | os.PathLike, band_points: int,

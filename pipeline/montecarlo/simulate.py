@@ -43,7 +43,7 @@ from pipeline.contracts.experiment import read_experiment_record
 from pipeline.contracts.parts import parquet_record
 from pipeline.contracts.plan import cases_entry, code_digest
 from pipeline.errors import INTERRUPTED_EXIT_CODE, InputError
-from pipeline.model.inputs import MODES
+from pipeline.model.inputs import BAND_BINS_MAX, MODES
 from pipeline.montecarlo import store
 from pipeline.montecarlo.bands import BAND_PART_FIELDS, band_grids_from_pilot
 from pipeline.montecarlo.engines import Progress, run_dask, run_local
@@ -131,6 +131,9 @@ def simulation_settings(params_path: str | os.PathLike,
     if settings.mode not in MODES:
         raise InputError(f"{params_path}: simulate.mode: expected one of {', '.join(MODES)}, "
                          f"got {settings.mode!r}")
+    if not 1 <= settings.band_bins <= BAND_BINS_MAX:
+        raise InputError(f"{params_path}: simulate.band_bins: expected an integer from 1 to "
+                         f"{BAND_BINS_MAX}, got {settings.band_bins!r}")
     if not (settings.post_inflation >= 0.0 and math.isfinite(settings.post_inflation)):
         raise InputError(f"{params_path}: simulate.post_inflation: expected a number >= 0, "
                          f"got {settings.post_inflation!r}")

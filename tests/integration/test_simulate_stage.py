@@ -482,6 +482,19 @@ def test_refuses_an_unknown_mode(sampled, tmp_path, capsys):
     assert "simulate.mode" in capsys.readouterr().err
 
 
+def test_refuses_more_band_bins_than_the_kernel_counts(sampled, tmp_path, capsys):
+    from pipeline.model import kernel
+    from pipeline.model.inputs import BAND_BINS_MAX
+
+    # n_bins + 3 slots, the last at index n_bins + 2, each counted in NEAR_COUNT_DTYPE
+    assert BAND_BINS_MAX + 2 <= np.iinfo(kernel.NEAR_COUNT_DTYPE).max
+    out = _copy_cases(sampled, tmp_path / "badbins")
+    assert main(["simulate", "--out", str(out), "--params",
+                 _params(tmp_path, band_bins=BAND_BINS_MAX + 1)]) == 2
+    err = capsys.readouterr().err
+    assert "simulate.band_bins" in err and f"1 to {BAND_BINS_MAX}" in err and not (out / "results").exists()
+
+
 def test_parts_of_other_code_are_computed_again_not_resumed(sampled, tmp_path, monkeypatch, capsys):
     """A finished run, then the same cases and settings under a changed simulation code
     (its digest in the plan): every chunk is computed again, none resumed, and the result

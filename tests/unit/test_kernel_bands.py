@@ -169,6 +169,37 @@ def test_counts_do_not_depend_on_threads_blocks_or_the_steps_buffer():
             np.testing.assert_array_equal(a, b)
 
 
+def test_a_block_of_more_cases_than_its_near_counts_hold_counts_every_one():
+    """One block of 70,000 cases, more than the kernel's uint16 histograms hold between two
+    flushes (NEAR_COUNT_CASES) and many times its pending rows (PENDING_CASES): 69,800
+    cases of invalid inputs (ended at once: every grid point in the NaN slot), then 200
+    dispersed ones. The counts are the 200 cases' counted alone plus 69,800 in every
+    row's NaN slot; a histogram that wrapped at 2^16 would hold 65,536 fewer there."""
+    cases, time_to_t_star, force_scale, axes, edges = _setup(200, "continued")
+    params = api.batch_parameters(cases, mode="continued")
+    n_invalid = 69_800
+    assert n_invalid + len(cases) > k.NEAR_COUNT_CASES > 2 ** 15 and n_invalid > 10 * k.PENDING_CASES
+    invalid = np.repeat(params[:1], n_invalid, axis=0)
+    invalid[:, k.P_R0] = 2.0  # r0 outside (0, 1): invalid inputs
+    all_params = np.concatenate([invalid, params])
+    scales = [np.concatenate([np.ones(n_invalid), a]) for a in (time_to_t_star, force_scale)]
+
+    def counted(p, time_scale, force):
+        counts = _zero_counts(axes, edges, blocks=1)
+        _, status = api.run_kernel_bands(p, *axes[:2], time_scale, axes[2], force, *edges, counts)
+        return status, counts
+
+    status, counts = counted(all_params, *scales)
+    alone_status, alone = counted(params, time_to_t_star, force_scale)
+    assert (status[:n_invalid] == k.ST_INVALID_INPUT).all()
+    np.testing.assert_array_equal(status[n_invalid:], alone_status)
+    for got, want in zip(counts, alone, strict=True):
+        want = want.copy()
+        want[..., -1] += n_invalid
+        np.testing.assert_array_equal(got, want)
+        assert (got.sum(axis=-1) == n_invalid + len(cases)).all()
+
+
 def test_a_full_steps_buffer_is_reported_not_lost():
     cases = _cases(1)
     p = api.batch_parameters(cases, mode="paper")[0]
