@@ -8,7 +8,9 @@ the default experiment are sampled into a temporary folder), times on one numba 
 best of --repeat alternating runs: the kernel alone (``run_kernel``, the results only)
 and the band pass of a chunk (``run_kernel_bands``: the same results, and every case's
 force on the band grids of the params file's ``simulate`` section counted into the band
-histograms, through ``BandPass`` as a chunk runs it), both in that section's mode. Prints the time per case of each and the
+histograms, through ``BandPass`` as a chunk runs it: every band the stage counts, the
+factored ones included where the cases have model-form factors), both in that section's
+mode. Prints the time per case of each and the
 band pass's extra time per case and over the kernel's. Timings from different machines
 or runs are not comparable: compare within one run.
 """
@@ -76,8 +78,12 @@ def main() -> None:
             best[what] = min(best[what], time.perf_counter() - start)
     kernel_us, bands_us = (1e6 * best[w] / n for w in ("kernel", "band pass"))
     sizes = [a.size for a in band_pass.axes]
+    rows = [c.shape[1] for c in new_chunk_counts(grids)]  # a count per row and case
+    n_values = sum(sizes) + (sizes[1] if grids.factored else 0) + rows[2] - sizes[2]
     print(f"{n:,} cases, mode {grids.mode}, band grids of {sum(sizes)} points "
-          f"({', '.join(map(str, sizes))}), {grids.band_bins} bins, one thread")
+          f"({', '.join(map(str, sizes))}), {grids.band_bins} bins; every band of the stage "
+          f"({'with' if grids.factored else 'without'} the factored ones): {n_values} values and "
+          f"{sum(rows)} counts a case; one thread")
     print(f"kernel     {kernel_us:6.2f} us/case (run_kernel: the results)")
     print(f"band pass  {bands_us:6.2f} us/case (run_kernel_bands: the results and the band "
           f"histograms)")

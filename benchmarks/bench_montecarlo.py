@@ -1,17 +1,25 @@
 """Sample + simulate of the default experiment against the bare kernel on the same cases.
 
 Usage:  python benchmarks/bench_montecarlo.py [--n 1000000] [--out /tmp/bench_mc]
-        [--engine local|dask] [--chunk-size N] [--kernel-repeats 1]
+        [--engine local|dask] [--chunk-size N] [--rounds 1]
 
 After an untimed warm-up run of 2048 cases (numba's cache loaded, not compiled, in the
-timed stages), runs each stage as its own process under /usr/bin/time -v (when present)
-and prints the wall time and peak resident memory of each, then times the bare kernel
-(``pipeline.model.inflate_batch`` on the model inputs of the same cases.parquet, every
-numba thread, warm, in the mode of the simulation's params: continued by default) in
-this process, and prints the ratio (sample + simulate) / kernel. The warm-up's wall
-time is the stages' fixed cost (starting, importing, loading the compiled kernel, for
-few cases): the ratio of the rest to the kernel is printed too. Timings from different
-machines or runs are not comparable: compare the ratio, measured in one run.
+timed stages), runs in each round each stage as its own process under /usr/bin/time -v
+(when present) and prints the wall time, CPU time (user + system) and peak resident
+memory of each, then times the bare kernel (``pipeline.model.inflate_batch`` on the
+model inputs of the same cases.parquet, every numba thread, warm, in the mode of the
+simulation's params: continued by default) in this process, and prints the ratio
+(sample + simulate) / kernel of wall times and of CPU times. The warm-up's wall time is
+the stages' fixed cost (starting, importing, loading the compiled kernel, for few
+cases): the ratio of the rest to the kernel is printed too. Each round also times the
+stage's band pass alone in this process (``BandPass.run``, every case as one chunk, every
+thread: the results and every band the stage counts), next to the kernel: the floor of
+the ratio is (band pass + the fixed cost) / kernel, and what the stages add above it
+(sampling, reading, writing) is the ratio less the floor. With ``--rounds`` R > 1, the
+median and range of the R rounds' ratios. On a host whose hypervisor takes time from
+the guest (steal), the wall ratio of one round can move by 20 %; CPU time, which does
+not count the stolen time, moves less. Timings from different machines or runs are not
+comparable: compare the ratio, measured in one run.
 """
 
 from __future__ import annotations
@@ -28,8 +36,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-def run(label: str, args: list[str]) -> tuple[float, float | None]:
-    """Run ``python -m pipeline ARGS`` as a process; returns (wall [s], peak RSS [MB])."""
+def run(label: str, args: list[str]) -> tuple[float, float | None, float | None]:
+    """Run ``python -m pipeline ARGS`` as a process; returns (wall [s], CPU [s] (user +
+    system, all its threads), peak RSS [MB]); the last two None without /usr/bin/time."""
     cmd = [sys.executable, "-m", "pipeline", *args]
     timer = shutil.which("time") or ("/usr/bin/time" if Path("/usr/bin/time").exists() else None)
     if timer:
@@ -42,30 +51,64 @@ def run(label: str, args: list[str]) -> tuple[float, float | None]:
         raise SystemExit(f"{label} failed ({proc.returncode})")
     match = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)
     peak_mb = int(match.group(1)) / 1024 if match else None
+    times = [float(m) for m in re.findall(r"(?:User|System) time \(seconds\): ([\d.]+)", proc.stderr)]
+    cpu = sum(times) if len(times) == 2 else None
     last = [line for line in proc.stdout.splitlines() if line.strip()][-1:]
-    print(f"{label:9s} {wall:7.1f} s  peak {peak_mb or float('nan'):7.0f} MB   {' '.join(last)}",
-          flush=True)
-    return wall, peak_mb
+    print(f"{label:9s} {wall:7.1f} s  CPU {cpu or float('nan'):7.1f} s  peak "
+          f"{peak_mb or float('nan'):5.0f} MB   {' '.join(last)[:110]}", flush=True)
+    return wall, cpu, peak_mb
 
 
-def bare_kernel_seconds(cases_path: Path, mode: str, post_inflation: float,
-                        repeats: int) -> tuple[float, int]:
-    """Best wall time [s] of ``inflate_batch`` on every case of ``cases_path`` (warm)."""
-    import numba
-    import pandas as pd
+class BareKernel:
+    """``inflate_batch`` on the model inputs of a cases.parquet (every numba thread, warm,
+    in the simulation's mode), timed by :meth:`time`."""
 
-    from pipeline.model import inflate_batch
-    from pipeline.montecarlo.evaluate import model_frame
+    def __init__(self, cases_path: Path, mode: str, post_inflation: float) -> None:
+        import numba
+        import pandas as pd
 
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    cases = model_frame(pd.read_parquet(cases_path))
-    inflate_batch(cases.iloc[:64], mode=mode, post_inflation=post_inflation)  # load or compile
-    best = float("inf")
-    for _ in range(repeats):
+        from pipeline.model import inflate_batch
+        from pipeline.montecarlo.evaluate import model_frame
+
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        self.threads = numba.get_num_threads()
+        self.cases = model_frame(pd.read_parquet(cases_path))
+        self.run = lambda cases: inflate_batch(cases, mode=mode, post_inflation=post_inflation)
+        self.run(self.cases.iloc[:64])  # load or compile
+
+    def time(self) -> tuple[float, float]:
+        """(wall [s], CPU [s] of this process's threads) of one run on every case."""
+        wall, cpu = time.perf_counter(), time.process_time()
+        self.run(self.cases)
+        return time.perf_counter() - wall, time.process_time() - cpu
+
+
+class BarePass:
+    """The simulate stage's band pass alone (``BandPass.run`` of every case as one chunk,
+    every numba thread, warm: the results and every band the stage counts), on the cases
+    of a cases.parquet with the stage's band grids, timed by :meth:`time`."""
+
+    def __init__(self, cases_path: Path, settings) -> None:
+        import numpy as np
+
+        from pipeline.montecarlo.bands import BandPass, band_grids_from_pilot, new_chunk_counts
+        from pipeline.montecarlo.store import case_count, read_case_columns
+
+        self.grids = band_grids_from_pilot(cases_path, settings.band_points,
+                                           settings.band_points_normalized, settings.band_bins,
+                                           settings.mode, settings.post_inflation,
+                                           settings.band_relative_accuracy)
+        self.band_pass = BandPass(read_case_columns(cases_path, np.arange(case_count(cases_path))),
+                                  self.grids)
+        self.new_counts = lambda: new_chunk_counts(self.grids)
+        self.band_pass.run(0, 64, self.new_counts())  # load or compile
+
+    def time(self) -> float:
+        """Wall time [s] of one band pass over every case."""
+        counts = self.new_counts()
         start = time.perf_counter()
-        inflate_batch(cases, mode=mode, post_inflation=post_inflation)
-        best = min(best, time.perf_counter() - start)
-    return best, numba.get_num_threads()
+        self.band_pass.run(0, self.band_pass.n_cases, counts)
+        return time.perf_counter() - start
 
 
 def main() -> None:
@@ -76,37 +119,63 @@ def main() -> None:
     parser.add_argument("--params", default="params.yaml")
     parser.add_argument("--engine", default="local", choices=("local", "dask"))
     parser.add_argument("--chunk-size", type=int, default=None)
-    parser.add_argument("--kernel-repeats", type=int, default=1)
+    parser.add_argument("--rounds", type=int, default=1)
     args = parser.parse_args()
+    import numpy as np
+
     from pipeline.montecarlo.simulate import simulation_settings
 
     settings = simulation_settings(args.params)  # the simulate stage's own reading of params.yaml
     mode, post_inflation = settings.mode, float(settings.post_inflation)
 
     # Not timed: a small run first, so that the timed stages load numba's cache rather
-    # than compile (a changed kernel compiles for several seconds).
+    # than compile (a changed kernel compiles for minutes).
     warm = f"{args.out}_warmup"
     shutil.rmtree(warm, ignore_errors=True)
-    fixed_s = run("warm-up", ["sample", "--experiment", args.experiment, "--out", warm, "--n", "2048"])[0]
-    fixed_s += run("warm-up", ["simulate", "--out", warm, "--params", args.params])[0]
+    fixed = [run("warm-up", ["sample", "--experiment", args.experiment, "--out", warm, "--n", "2048"]),
+             run("warm-up", ["simulate", "--out", warm, "--params", args.params])]
     shutil.rmtree(warm, ignore_errors=True)
-    shutil.rmtree(args.out, ignore_errors=True)
-    sample_s, sample_mb = run("sample", ["sample", "--experiment", args.experiment, "--out", args.out,
-                                         "--n", str(args.n)])
-    sim_args = ["simulate", "--out", args.out, "--params", args.params, "--engine", args.engine]
-    if args.chunk_size:
-        sim_args += ["--chunk-size", str(args.chunk_size)]
-    sim_s, sim_mb = run("simulate", sim_args)
-    peaks = [m for m in (sample_mb, sim_mb) if m is not None]
-    print(f"total     {sample_s + sim_s:7.1f} s  peak {max(peaks) if peaks else float('nan'):7.0f} MB"
-          f"   ({args.n:,} cases, engine {args.engine})", flush=True)
-    kernel_s, threads = bare_kernel_seconds(Path(args.out) / "cases.parquet", mode, post_inflation,
-                                            args.kernel_repeats)
-    print(f"kernel    {kernel_s:7.1f} s  (inflate_batch, {threads} threads, warm, mode {mode})")
-    print(f"ratio     sample / kernel {sample_s / kernel_s:.3f}, simulate / kernel "
-          f"{sim_s / kernel_s:.3f}, (sample + simulate) / kernel {(sample_s + sim_s) / kernel_s:.3f}")
-    print(f"fixed     {fixed_s:7.1f} s  (the warm-up: both stages on 2,048 cases); "
-          f"(sample + simulate - fixed) / kernel {(sample_s + sim_s - fixed_s) / kernel_s:.3f}")
+    fixed_s = sum(f[0] for f in fixed)
+    kernel = None
+    ratios = []
+    for round_ in range(1, args.rounds + 1):
+        shutil.rmtree(args.out, ignore_errors=True)
+        sample = run("sample", ["sample", "--experiment", args.experiment, "--out", args.out,
+                                "--n", str(args.n)])
+        sim_args = ["simulate", "--out", args.out, "--params", args.params, "--engine", args.engine]
+        if args.chunk_size:
+            sim_args += ["--chunk-size", str(args.chunk_size)]
+        simulate = run("simulate", sim_args)
+        if kernel is None:
+            kernel = BareKernel(Path(args.out) / "cases.parquet", mode, post_inflation)
+            bare_pass = BarePass(Path(args.out) / "cases.parquet", settings)
+        # the two in turn, the first of them alternating over the rounds (the host drifts)
+        if round_ % 2:
+            kernel_wall, kernel_cpu = kernel.time()
+            pass_wall = bare_pass.time()
+        else:
+            pass_wall = bare_pass.time()
+            kernel_wall, kernel_cpu = kernel.time()
+        print(f"kernel    {kernel_wall:7.1f} s  CPU {kernel_cpu:7.1f} s  (inflate_batch, "
+              f"{kernel.threads} threads, warm, mode {mode})")
+        wall = (sample[0] + simulate[0]) / kernel_wall
+        cpu = ((sample[1] + simulate[1]) / kernel_cpu) if sample[1] and simulate[1] else float("nan")
+        floor = (pass_wall + fixed_s) / kernel_wall
+        ratios.append((wall, cpu, floor, wall - floor))
+        print(f"band pass {pass_wall:7.1f} s  (BandPass.run of every case, {kernel.threads} threads, "
+              f"warm: {pass_wall / kernel_wall:.3f} times the kernel); the floor, (band pass + "
+              f"fixed) / kernel, {floor:.3f}")
+        peak = max((m for m in (sample[2], simulate[2]) if m is not None), default=float("nan"))
+        print(f"round {round_}   (sample + simulate) / kernel: wall {wall:.3f} (sample "
+              f"{sample[0] / kernel_wall:.3f}, simulate {simulate[0] / kernel_wall:.3f}; less the "
+              f"fixed {fixed_s:.1f} s, {(sample[0] + simulate[0] - fixed_s) / kernel_wall:.3f}), CPU "
+              f"{cpu:.3f}; peak {peak:.0f} MB ({args.n:,} cases, engine {args.engine})", flush=True)
+    if len(ratios) > 1:
+        table = np.array(ratios)
+        names = ("(sample + simulate) / kernel, wall", "CPU", "the floor", "above the floor")
+        print(f"median of {len(ratios)} rounds (range): " + "; ".join(
+            f"{name} {np.median(column):.3f} ({column.min():.3f} to {column.max():.3f})"
+            for name, column in zip(names, table.T, strict=True)))
 
 
 if __name__ == "__main__":
