@@ -189,8 +189,9 @@ PENDING_CASES = 512
 # Rows of a kept step (integrate_on_grids' buffer of the case's steps, N_STATE columns):
 # its starting state and its 4 dense-output rows (kept only for a step whose force
 # samples are not all finite), (t, h, t_end, phase, 1 / h) (columns KS_*), and the
-# quartic (f0, a1, a2, a3, a4) through its force samples (W_FORCES, QUARTIC), or, where
-# they are not all finite, the samples (and 1 / h NaN: the model point by point).
+# quartic (f0, a1, a2, a3, a4) through its force samples (W_FORCES, QUARTIC); where they
+# are not all finite, 1 / h is NaN and the band values come from the model point by point
+# on the dense output.
 STEP_Y, STEP_Q, STEP_TIMES, STEP_QUARTIC = 0, 1, 5, 6
 STEP_ROWS = 7
 # Columns of row STEP_TIMES of a kept step.
@@ -1600,18 +1601,17 @@ def _record_force(axis, scale, i_grid, step, t_end, model, held, values):
 
 @njit(inline="always", **STEP_JIT_OPTIONS)
 def _interpolate_forces(axis, scale, i_grid, span, quartic, values):
-    """As :func:`_record_force` over the step's ``span`` (t, h, t_end), from the
+    """As :func:`_record_force` over the step's ``span`` (t, 1 / h, t_end), from the
     ``quartic`` (f0, a1, a2, a3, a4): f0 + theta (a1 + theta (a2 + theta (a3 + theta
     a4))) of the step's force samples (QUARTIC), from i_grid on (no point below zero:
     :func:`_first_point`). The points are found first, then evaluated in a loop without
     branches, which compiles to vector instructions."""
-    t, h, t_end = span
+    t, inv_h, t_end = span
     f0, a1, a2, a3, a4 = quartic
     n = axis.shape[0]
     end = i_grid
     while end < n and axis[end] * scale <= t_end:
         end += 1
-    inv_h = 1.0 / h
     for i in range(i_grid, end):
         theta = (axis[i] * scale - t) * inv_h
         values[i] = f0 + theta * (a1 + theta * (a2 + theta * (a3 + theta * a4)))
@@ -1639,8 +1639,8 @@ def _samples_finite(forces):
 def _keep_step(cursor, steps, step, t_end, held, forces):
     """Keep the accepted step (:class:`Dense`) cut at t_end (phase ``held``) as the next
     row of ``steps`` for the case's band values: its times and the quartic through its
-    force samples, or, where they are not all finite, the samples, its starting state and
-    dense output (and 1 / h NaN). A full buffer
+    force samples, or, where they are not all finite, 1 / h NaN and its starting state and
+    dense output. A full buffer
     sets the cursor's count to STEPS_OVERFLOW (the caller integrates again with more
     room)."""
     n = int(cursor[C_KEPT])
@@ -1660,8 +1660,6 @@ def _keep_step(cursor, steps, step, t_end, held, forces):
         quartic[0], quartic[1], quartic[2], quartic[3], quartic[4] = _step_quartic(forces)
     else:
         kept[STEP_TIMES, KS_INV_H] = np.nan
-        for i in range(N_FORCE_SAMPLES):
-            kept[STEP_QUARTIC, i] = forces[i]
         for i in range(N_STATE):
             kept[STEP_Y, i] = step.y[i]
             for j in range(4):
@@ -1738,7 +1736,8 @@ def _replay_stage_bands(steps, n_kept, model, out, grid, values):
     inflation time (reefed stage: R_T_REACHED - R_T_START; full stage: O_T_INFLATION -
     O_FULL_T_START), up to the stage's release (R_T_DISREEF; the full stage: the case's
     end), NaN after it. A stage with no inflation time of its own (skipped, released
-    before reached, tight, or never entered) keeps NaN throughout."""
+    before reached, tight, or never entered) keeps NaN throughout. With one segment (no
+    stage axes) there is nothing to do."""
     n_grid = grid.shape[0]
     n_segments = values.shape[0] // n_grid if n_grid > 0 else 0
     for segment in range(1, n_segments):
@@ -1765,15 +1764,15 @@ def _replay_stage_bands(steps, n_kept, model, out, grid, values):
             t_end = min(kept[STEP_TIMES, KS_T_END] - start, stage_end)
             if t_end <= 0.0:  # before the stage; at its start, its own first step holds u = 0
                 continue
-            h = kept[STEP_TIMES, KS_H]
-            if kept[STEP_TIMES, KS_INV_H] == kept[STEP_TIMES, KS_INV_H]:
+            inv_h = kept[STEP_TIMES, KS_INV_H]
+            if inv_h == inv_h:
                 a = kept[STEP_QUARTIC]
-                i = _interpolate_forces(grid, t_i, i, (t, h, t_end), (a[0], a[1], a[2], a[3], a[4]),
-                                        block)
+                i = _interpolate_forces(grid, t_i, i, (t, inv_h, t_end),
+                                        (a[0], a[1], a[2], a[3], a[4]), block)
             else:
                 held = kept[STEP_TIMES, KS_PHASE] == PHASE_HELD
-                i = _record_force(grid, t_i, i, Dense(t, h, kept[STEP_Y], kept[STEP_Q:STEP_Q + 4]),
-                                  t_end, model, held, block)
+                step = Dense(t, kept[STEP_TIMES, KS_H], kept[STEP_Y], kept[STEP_Q:STEP_Q + 4])
+                i = _record_force(grid, t_i, i, step, t_end, model, held, block)
             if i == n_grid:
                 break
 
@@ -2463,9 +2462,8 @@ def integrate_on_grids(p, grid, out, hist, work, bands):
         n_kept = int(work[BAND_CURSOR, C_KEPT])
         _replay_bands(bands.steps, n_kept, model, out[O_T_INFLATION], band_grids,
                       bands.scales, bands.values)
-        if bands.values[G_T_NORMALIZED].shape[0] > band_grids[G_T_NORMALIZED].shape[0]:
-            _replay_stage_bands(bands.steps, n_kept, model, out, band_grids[G_T_NORMALIZED],
-                                bands.values[G_T_NORMALIZED])
+        _replay_stage_bands(bands.steps, n_kept, model, out, band_grids[G_T_NORMALIZED],
+                            bands.values[G_T_NORMALIZED])
     return status
 
 
@@ -2544,9 +2542,8 @@ def _attend_lane(lanes, l, restart, next_case, hi, batch, cases, counting):
             n_kept = int(work[BAND_CURSOR, C_KEPT])
             _replay_bands(cases.steps[l], n_kept, model, batch.out[c, O_T_INFLATION],
                           counting.grids, counting.case_scales[c], mine)
-            if mine[G_T_NORMALIZED].shape[0] > counting.grids[G_T_NORMALIZED].shape[0]:
-                _replay_stage_bands(cases.steps[l], n_kept, model, batch.out[c],
-                                    counting.grids[G_T_NORMALIZED], mine[G_T_NORMALIZED])
+            _replay_stage_bands(cases.steps[l], n_kept, model, batch.out[c],
+                                counting.grids[G_T_NORMALIZED], mine[G_T_NORMALIZED])
             _pend_case(mine, counting.case_scales[c], counting)
         case_of[l] = -1
     if case_of[l] >= 0:
