@@ -11,14 +11,18 @@ model inputs of the same cases.parquet, every numba thread, warm, in the mode of
 simulation's params: continued by default) in this process, and prints the ratio
 (sample + simulate) / kernel of wall times and of CPU times. The warm-up's wall time is
 the stages' fixed cost (starting, importing, loading the compiled kernel, for few
-cases): the ratio of the rest to the kernel is printed too. Each round also times the
-stage's band pass alone in this process (``BandPass.run``, every case as one chunk, every
-thread: the results and every band the stage counts), next to the kernel: the floor of
-the ratio is (band pass + the fixed cost) / kernel, and what the stages add above it
-(sampling, reading, writing) is the ratio less the floor. With ``--rounds`` R > 1, the
-median and range of the R rounds' ratios. On a host whose hypervisor takes time from
-the guest (steal), the wall ratio of one round can move by 20 %; CPU time, which does
-not count the stolen time, moves less. Timings from different machines or runs are not
+cases): the ratio of the rest to the kernel is printed too.
+
+Each round also times the stage's band pass alone in this process (``BandPass.run`` on
+every case, balanced over the threads as the local engine runs a stage: the results and
+every band the stage counts), next to the kernel. The floor of the ratio is (band pass +
+the fixed cost) / kernel, and what the stages add above it (sampling, reading, writing)
+is the ratio less the floor. The band pass is timed a second time without the bands of
+the factored force: the floor before those bands, their share of it, and the ratio less
+that share (the ratio on the floor before them). With ``--rounds`` R > 1, the median
+and range of the R rounds' ratios. On a host whose hypervisor takes time from the guest
+(steal), the wall ratio of one round can move by 20 %; CPU time, which does not count
+the stolen time, moves less. Timings from different machines or runs are not
 comparable: compare the ratio, measured in one run.
 """
 
@@ -29,6 +33,7 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -84,11 +89,26 @@ class BareKernel:
 
 
 class BarePass:
-    """The simulate stage's band pass alone (``BandPass.run`` of every case as one chunk,
-    every numba thread, warm: the results and every band the stage counts), on the cases
-    of a cases.parquet with the stage's band grids, timed by :meth:`time`."""
+    """The simulate stage's band pass alone (``BandPass.run`` of every case, on every numba
+    thread as the local engine runs them, warm: the results and every band the stage
+    counts, or with ``factored`` False the model's bands alone, without those of the
+    factored force), on the cases of a cases.parquet with the stage's band grids, timed
+    by :meth:`time`."""
 
-    def __init__(self, cases_path: Path, settings) -> None:
+    def values_and_counts(self) -> tuple[int, int]:
+        """(band values, counts) a case: the values on t*, on time (twice with the factored
+        bands: the factored history's own times), on t / t_i (each axis); a value counted
+        once per band on its grid."""
+        grids = self.grids
+        rows = {axis: len(grids.axis(axis)) * (len(grids.normalized_axes) if axis == "t_normalized" else 1)
+                for axis in ("t_star", "time_s", "t_normalized")}
+        values = sum(rows.values()) + (rows["time_s"] if grids.factored else 0)
+        return values, sum(rows[axis] for axis, _ in grids.pairs)
+
+    def __init__(self, cases_path: Path, settings, factored: bool = True) -> None:
+        import dataclasses
+
+        import numba
         import numpy as np
 
         from pipeline.montecarlo.bands import BandPass, band_grids_from_pilot, new_chunk_counts
@@ -98,16 +118,50 @@ class BarePass:
                                            settings.band_points_normalized, settings.band_bins,
                                            settings.mode, settings.post_inflation,
                                            settings.band_relative_accuracy)
+        if not factored:  # the model's bands alone (the floor before the factored bands)
+            self.grids = dataclasses.replace(self.grids, factored=False)
         self.band_pass = BandPass(read_case_columns(cases_path, np.arange(case_count(cases_path))),
                                   self.grids)
         self.new_counts = lambda: new_chunk_counts(self.grids)
         self.band_pass.run(0, 64, self.new_counts())  # load or compile
+        self.threads = numba.get_num_threads()
 
     def time(self) -> float:
-        """Wall time [s] of one band pass over every case."""
-        counts = self.new_counts()
+        """Wall time [s] of one band pass over every case, run as the local engine runs a
+        stage's chunks: a Python thread per numba thread, each on one numba thread with
+        counts of its own, taking the next PROGRESS_BLOCK cases while any are left (one
+        call on every thread would split the cases evenly between them, and wait for the
+        slower where the host takes time from one vCPU)."""
+        import numba
+
+        from pipeline.montecarlo.engines import PROGRESS_BLOCK
+
+        n = self.band_pass.n_cases
+        starts = iter(range(0, n, PROGRESS_BLOCK))
+        lock = threading.Lock()
+        errors: list[BaseException] = []
+
+        def work() -> None:
+            try:
+                numba.set_num_threads(1)
+                counts = self.new_counts()
+                while True:
+                    with lock:
+                        lo = next(starts, None)
+                    if lo is None:
+                        return
+                    self.band_pass.run(lo, min(n, lo + PROGRESS_BLOCK), counts)
+            except BaseException as error:  # reported below, not lost with the thread
+                errors.append(error)
+
+        workers = [threading.Thread(target=work) for _ in range(self.threads)]
         start = time.perf_counter()
-        self.band_pass.run(0, self.band_pass.n_cases, counts)
+        for worker in workers:
+            worker.start()
+        for worker in workers:
+            worker.join()
+        if errors:
+            raise errors[0]
         return time.perf_counter() - start
 
 
@@ -149,11 +203,16 @@ def main() -> None:
         if kernel is None:
             kernel = BareKernel(Path(args.out) / "cases.parquet", mode, post_inflation)
             bare_pass = BarePass(Path(args.out) / "cases.parquet", settings)
-        # the two in turn, the first of them alternating over the rounds (the host drifts)
+            model_pass = BarePass(Path(args.out) / "cases.parquet", settings, factored=False)
+            print("band pass: {} values and {} counts a case; without the factored bands: {} and "
+                  "{}".format(*bare_pass.values_and_counts(), *model_pass.values_and_counts()))
+        # the three in turn, their order alternating over the rounds (the host drifts)
         if round_ % 2:
             kernel_wall, kernel_cpu = kernel.time()
             pass_wall = bare_pass.time()
+            model_pass_wall = model_pass.time()
         else:
+            model_pass_wall = model_pass.time()
             pass_wall = bare_pass.time()
             kernel_wall, kernel_cpu = kernel.time()
         print(f"kernel    {kernel_wall:7.1f} s  CPU {kernel_cpu:7.1f} s  (inflate_batch, "
@@ -161,10 +220,16 @@ def main() -> None:
         wall = (sample[0] + simulate[0]) / kernel_wall
         cpu = ((sample[1] + simulate[1]) / kernel_cpu) if sample[1] and simulate[1] else float("nan")
         floor = (pass_wall + fixed_s) / kernel_wall
-        ratios.append((wall, cpu, floor, wall - floor))
+        model_floor = (model_pass_wall + fixed_s) / kernel_wall
+        share = floor - model_floor
+        ratios.append((wall, cpu, floor, wall - floor, model_floor, share, wall - share))
         print(f"band pass {pass_wall:7.1f} s  (BandPass.run of every case, {kernel.threads} threads, "
-              f"warm: {pass_wall / kernel_wall:.3f} times the kernel); the floor, (band pass + "
+              f"balanced, warm: {pass_wall / kernel_wall:.3f} times the kernel); the floor, (band pass + "
               f"fixed) / kernel, {floor:.3f}")
+        print(f"model's   {model_pass_wall:7.1f} s  (the band pass without the factored bands: "
+              f"{model_pass_wall / kernel_wall:.3f} times the kernel); their floor {model_floor:.3f}, "
+              f"the factored bands' share {share:.3f}; (sample + simulate) / kernel less it "
+              f"{wall - share:.3f}")
         peak = max((m for m in (sample[2], simulate[2]) if m is not None), default=float("nan"))
         print(f"round {round_}   (sample + simulate) / kernel: wall {wall:.3f} (sample "
               f"{sample[0] / kernel_wall:.3f}, simulate {simulate[0] / kernel_wall:.3f}; less the "
@@ -172,7 +237,9 @@ def main() -> None:
               f"{cpu:.3f}; peak {peak:.0f} MB ({args.n:,} cases, engine {args.engine})", flush=True)
     if len(ratios) > 1:
         table = np.array(ratios)
-        names = ("(sample + simulate) / kernel, wall", "CPU", "the floor", "above the floor")
+        names = ("(sample + simulate) / kernel, wall", "CPU", "the floor", "above the floor",
+                 "the floor without the factored bands", "the factored bands' share",
+                 "(sample + simulate) / kernel less that share")
         print(f"median of {len(ratios)} rounds (range): " + "; ".join(
             f"{name} {np.median(column):.3f} ({column.min():.3f} to {column.max():.3f})"
             for name, column in zip(names, table.T, strict=True)))
