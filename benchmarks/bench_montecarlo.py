@@ -90,41 +90,51 @@ class BareKernel:
 
 class BarePass:
     """The simulate stage's band pass alone (``BandPass.run`` of every case, on every numba
-    thread as the local engine runs them, warm: the results and every band the stage
-    counts, or with ``factored`` False the model's bands alone, without those of the
-    factored force), on the cases of a cases.parquet with the stage's band grids, timed
-    by :meth:`time`."""
+    thread as the local engine runs them, warm: the results and the bands of ``grids``),
+    timed by :meth:`time`. :meth:`of_stage` builds it with every band the stage counts,
+    :meth:`without_factored` the same on the model's bands alone."""
+
+    def __init__(self, cases, grids) -> None:
+        import numba
+
+        from pipeline.montecarlo.bands import BandPass, new_chunk_counts
+
+        self.grids = grids
+        self.band_pass = BandPass(cases, grids)
+        self.new_counts = lambda: new_chunk_counts(self.grids)
+        self.band_pass.run(0, 64, self.new_counts())  # load or compile
+        self.threads = numba.get_num_threads()
+
+    @classmethod
+    def of_stage(cls, cases_path: Path, settings) -> BarePass:
+        """On every case of a cases.parquet, with the band grids the stage would use."""
+        import numpy as np
+
+        from pipeline.montecarlo.bands import band_grids_from_pilot
+        from pipeline.montecarlo.store import case_count, read_case_columns
+
+        grids = band_grids_from_pilot(cases_path, settings.band_points,
+                                      settings.band_points_normalized, settings.band_bins,
+                                      settings.mode, settings.post_inflation,
+                                      settings.band_relative_accuracy)
+        return cls(read_case_columns(cases_path, np.arange(case_count(cases_path))), grids)
+
+    def without_factored(self) -> BarePass:
+        """The same cases and grids without the bands of the factored force: the floor
+        before them."""
+        import dataclasses
+
+        return BarePass(self.band_pass.cases, dataclasses.replace(self.grids, factored=False))
 
     def values_and_counts(self) -> tuple[int, int]:
         """(band values, counts) a case: the values on t*, on time (twice with the factored
-        bands: the factored history's own times), on t / t_i (each axis); a value counted
-        once per band on its grid."""
+        bands: the factored history's own times) and on t / t_i (each axis); the counts,
+        the rows of the kernel's histograms (a value counted once per band on its grid)."""
         grids = self.grids
         rows = {axis: len(grids.axis(axis)) * (len(grids.normalized_axes) if axis == "t_normalized" else 1)
                 for axis in ("t_star", "time_s", "t_normalized")}
         values = sum(rows.values()) + (rows["time_s"] if grids.factored else 0)
-        return values, sum(rows[axis] for axis, _ in grids.pairs)
-
-    def __init__(self, cases_path: Path, settings, factored: bool = True) -> None:
-        import dataclasses
-
-        import numba
-        import numpy as np
-
-        from pipeline.montecarlo.bands import BandPass, band_grids_from_pilot, new_chunk_counts
-        from pipeline.montecarlo.store import case_count, read_case_columns
-
-        self.grids = band_grids_from_pilot(cases_path, settings.band_points,
-                                           settings.band_points_normalized, settings.band_bins,
-                                           settings.mode, settings.post_inflation,
-                                           settings.band_relative_accuracy)
-        if not factored:  # the model's bands alone (the floor before the factored bands)
-            self.grids = dataclasses.replace(self.grids, factored=False)
-        self.band_pass = BandPass(read_case_columns(cases_path, np.arange(case_count(cases_path))),
-                                  self.grids)
-        self.new_counts = lambda: new_chunk_counts(self.grids)
-        self.band_pass.run(0, 64, self.new_counts())  # load or compile
-        self.threads = numba.get_num_threads()
+        return values, sum(counts.shape[1] for counts in self.new_counts())
 
     def time(self) -> float:
         """Wall time [s] of one band pass over every case, run as the local engine runs a
@@ -202,8 +212,8 @@ def main() -> None:
         simulate = run("simulate", sim_args)
         if kernel is None:
             kernel = BareKernel(Path(args.out) / "cases.parquet", mode, post_inflation)
-            bare_pass = BarePass(Path(args.out) / "cases.parquet", settings)
-            model_pass = BarePass(Path(args.out) / "cases.parquet", settings, factored=False)
+            bare_pass = BarePass.of_stage(Path(args.out) / "cases.parquet", settings)
+            model_pass = bare_pass.without_factored()
             print("band pass: {} values and {} counts a case; without the factored bands: {} and "
                   "{}".format(*bare_pass.values_and_counts(), *model_pass.values_and_counts()))
         # the three in turn, their order alternating over the rounds (the host drifts)
